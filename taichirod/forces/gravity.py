@@ -1,0 +1,21 @@
+"""Gravity, SM: F_i^g = -m g e_y, U_g = m g sum_i y_i, with m g = EI (L/L_g)^3 b0 / L^3."""
+import taichi as ti
+
+
+def build(model, state):
+    x, f, mg = state.x, state.f, state.mg
+    N = model.N
+
+    @ti.func
+    def force(r):
+        for i in range(N):
+            f[r, i][1] -= mg[r]
+
+    @ti.func
+    def energy(r) -> ti.f64:
+        e = 0.0
+        for i in range(N):
+            e += mg[r] * x[r, i][1]
+        return e
+
+    return force, energy

@@ -1,0 +1,26 @@
+"""Stretching, SM Eq. (2)/(4): U_st = k_st/2 sum_i (b_i - b0)^2,
+F_i = -k_st [(b_{i-1} - b0) u_{i-1} - (b_i - b0) u_i]."""
+import taichi as ti
+
+
+def build(model, state):
+    x, f = state.x, state.f
+    N, k_st, b0 = model.N, model.k_st, model.b0
+
+    @ti.func
+    def force(r):
+        for i in range(N - 1):
+            d = x[r, i + 1] - x[r, i]
+            b = d.norm()
+            t = k_st * (b - b0) / b * d        # tension along the bond
+            f[r, i] += t
+            f[r, i + 1] -= t
+
+    @ti.func
+    def energy(r) -> ti.f64:
+        e = 0.0
+        for i in range(N - 1):
+            e += 0.5 * k_st * ((x[r, i + 1] - x[r, i]).norm() - b0) ** 2
+        return e
+
+    return force, energy

@@ -1,0 +1,16 @@
+"""Integrators share one signature: ``advance(n_steps, dt, clamp_v)``.
+
+The clamp (beads N-2, N-1) is prescribed: its height follows the protocol's clamp
+velocity exactly; every other bead follows gamma dr/dt = F (SM Eq. 1).
+"""
+from .ab2 import AdamsBashforth2
+
+INTEGRATORS = {"ab2": AdamsBashforth2}
+
+
+def make_integrator(name, model, state):
+    try:
+        cls = INTEGRATORS[name]
+    except KeyError:
+        raise ValueError(f"integrator.name: unknown integrator {name!r} (choose from {sorted(INTEGRATORS)})")
+    return cls(model, state)

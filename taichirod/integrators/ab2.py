@@ -1,0 +1,56 @@
+"""Second-order Adams-Bashforth for gamma dr/dt = F (the paper's integrator, dt = 1e-7):
+r_{n+1} = r_n + dt/gamma (3/2 F_n - 1/2 F_{n-1}); the first step is explicit Euler.
+Stable for dt * lambda_max < 1 (the real-axis limit of AB2), lambda_max = Model.rate_max."""
+
+import taichi as ti
+
+from ..forces import build_forces
+
+
+PAPER_DT = 1e-7
+PAPER_RATE_MAX = 4.68e6   # Model.rate_max of the paper's N = 30 chain
+
+
+@ti.data_oriented
+class AdamsBashforth2:
+    name = "ab2"
+    stability = 1.0      # dt * rate_max must stay below this
+
+    def __init__(self, model, state):
+        self.model, self.state = model, state
+        self._force, _ = build_forces(model, state)
+
+    def dt_max(self) -> float:
+        """The explicit stability bound of dt."""
+        return self.stability / self.model.rate_max
+
+    def default_dt(self) -> float:
+        """The paper's dt = 1e-7, in the same ratio to the bound as for the paper's chain."""
+        return PAPER_DT * PAPER_RATE_MAX / self.model.rate_max
+
+    @ti.kernel
+    def _advance(self, n: ti.i32, dt: ti.f64, clamp_v: ti.f64, euler_first: ti.i32):
+        x, v, f = ti.static(self.state.x, self.state.v, self.state.f)
+        N, gamma = ti.static(self.model.N, self.model.gamma)
+        for r in range(x.shape[0]):
+            for s in range(n):
+                self._force(r)
+                for i in range(N - 2):
+                    vi = f[r, i] / gamma
+                    if euler_first != 0 and s == 0:
+                        x[r, i] += dt * vi
+                    else:
+                        x[r, i] += dt * (1.5 * vi - 0.5 * v[r, i])
+                    v[r, i] = vi
+                for i in range(N - 2, N):
+                    x[r, i][1] += dt * clamp_v
+
+    def advance(self, n_steps: int, dt: float, clamp_v: float) -> None:
+        """Take n_steps of size dt while the clamp moves at clamp_v (negative: down)."""
+        st = self.state
+        self._advance(n_steps, dt, clamp_v, 0 if st.history else 1)
+        if n_steps > 0:
+            st.history = True
+            st.t += n_steps * dt
+            st.steps += n_steps
+            st.clamp_drop -= clamp_v * dt * n_steps

@@ -1,0 +1,202 @@
+"""Off-screen stills and movies of a VTK series written by :mod:`taichirod.observers.vtk`.
+
+Reads only the series (``.pvd`` + ``.vtu`` frames), never the simulation. The
+chain is drawn as a tube coloured by a point field, over the substrate (y <= 0),
+with a caption from the frame's field data. Rendering is off-screen (VTK's EGL
+render window); MP4 goes through the ffmpeg binary of imageio-ffmpeg, GIF
+through Pillow.
+"""
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+import imageio_ffmpeg
+import numpy as np
+import pyvista as pv
+from PIL import Image
+
+from .observers.vtk import read_series
+
+CATEGORICAL = {
+    "friction": (("free", "stick", "slip"), ("darkgray", "royalblue", "orangered")),
+    "contact": (("free", "contact"), ("darkgray", "orangered")),
+}
+"""Integer point fields drawn with one colour per value: (names, colours)."""
+
+SUBSTRATE_COLOR = "#6b5b4b"
+CAMERA_KEYS = {"position", "focal_point", "view_up", "parallel_projection", "parallel_scale"}
+
+
+def _scalars(mesh, field: str) -> np.ndarray:
+    """The point field ``field`` of a frame as one value per bead (vectors: magnitude)."""
+    if field not in mesh.point_data:
+        raise KeyError(f"no point field {field!r}; have {list(mesh.point_data.keys())}")
+    a = np.asarray(mesh.point_data[field], dtype=np.float64)
+    return a if a.ndim == 1 else np.linalg.norm(a, axis=1)
+
+
+def _headless() -> None:
+    """Render off-screen; without a display, go straight to EGL instead of trying X11 first."""
+    pv.OFF_SCREEN = True
+    if sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
+        os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
+
+
+def _split_bonds(points: np.ndarray, values: np.ndarray, gap: float = 0.02):
+    """Insert two points around each bond's middle carrying the values of its two beads.
+
+    Colouring the tube by interpolated point values then changes colour sharply
+    half-way between beads instead of sweeping through the colours in between.
+    """
+    a, b = points[:-1], points[1:]
+    pts = np.empty((3 * len(points) - 2, 3))
+    vals = np.empty(len(pts))
+    pts[0::3], pts[1::3], pts[2::3] = points, a + (0.5 - gap) * (b - a), a + (0.5 + gap) * (b - a)
+    vals[0::3], vals[1::3], vals[2::3] = values, values[:-1], values[1:]
+    return pts, vals
+
+
+def _field_value(mesh, name: str):
+    return float(mesh.field_data[name][0]) if name in mesh.field_data else None
+
+
+def _caption(mesh, t: float) -> str:
+    eps = _field_value(mesh, "eps_y")
+    return f"t = {t:.4g}" + ("" if eps is None else f", eps_y = {eps:.4g}")
+
+
+def _auto_camera(lo, hi, dim: int, aspect: float) -> dict:
+    """Fixed framing of the box [lo, hi], keeping the top quarter of the view for caption and bar.
+
+    2D: orthographic, looking along -z, y up; the box fills at most 90 % of the
+    width and the heights 4 % to 74 % of the view. 3D: perspective from above
+    and to the side.
+    """
+    center, size = (lo + hi) / 2, hi - lo
+    if dim == 2:
+        scale = max(size[0] / (1.8 * aspect), size[1] / 1.4)   # half the view height
+        focal = center + [0.0, 0.22 * scale, 0.0]               # box centre 39 % up the view
+        return dict(position=focal + [0.0, 0.0, 10.0 * np.linalg.norm(size)], focal_point=focal,
+                    view_up=(0, 1, 0), parallel_projection=True, parallel_scale=scale)
+    radius = np.linalg.norm(size) / 2
+    focal = center + [0.0, 0.2 * radius, 0.0]
+    direction = np.array([0.55, 0.6, 1.0]) / np.linalg.norm([0.55, 0.6, 1.0])
+    distance = radius / np.sin(np.radians(15.0)) / 0.8   # 30 degree view angle, 20 % margin
+    return dict(position=focal + distance * direction, focal_point=focal,
+                view_up=(0, 1, 0), parallel_projection=False)
+
+
+def _set_camera(plotter, cam: dict) -> None:
+    plotter.camera_position = [tuple(cam["position"]), tuple(cam["focal_point"]), tuple(cam["view_up"])]
+    plotter.camera.parallel_projection = bool(cam["parallel_projection"])
+    if cam["parallel_projection"]:
+        plotter.camera.parallel_scale = float(cam["parallel_scale"])
+
+
+def render_series(pvd_path, out_png=None, movie=None, frames_dir=None, field: str = "friction",
+                  tube_radius: float | None = None, window_size=(960, 540), fps: float = 20,
+                  camera: dict | None = None, dim: int | None = None) -> list[Path]:
+    """Render a VTK series; returns the written files (frame PNGs, still, movie).
+
+    out_png: a still of the last frame. movie: ``.mp4`` or ``.gif``, one video frame
+    per VTK frame at ``fps``. frames_dir: one ``frame_000000.png`` per frame.
+    field: the point field that colours the tube (vectors by magnitude; ``friction``
+    and ``contact`` with one colour per state). tube_radius: default half the mean
+    bond length of the first frame. camera: overrides of the automatic framing,
+    keys ``position``, ``focal_point``, ``view_up``, ``parallel_projection``,
+    ``parallel_scale``. dim: 2 or 3 framing, default 2 when every z is 0.
+    Camera and colour range are fixed over all frames of the series.
+    """
+    if out_png is None and movie is None and frames_dir is None:
+        raise ValueError("nothing to write: give out_png, movie or frames_dir")
+    if movie is not None and Path(movie).suffix.lower() not in (".mp4", ".gif"):
+        raise ValueError(f"movie must be .mp4 or .gif, got {movie}")
+    if camera is not None and set(camera) - CAMERA_KEYS:
+        raise ValueError(f"unknown camera keys {set(camera) - CAMERA_KEYS}; allowed {CAMERA_KEYS}")
+    series = read_series(pvd_path)
+    if not series:
+        raise ValueError(f"{pvd_path}: empty series")
+    meshes = [pv.read(path) for _, path in series]
+    values = [_scalars(m, field) for m in meshes]
+    points = np.concatenate([m.points for m in meshes])
+    if dim is None:
+        dim = 2 if np.all(points[:, 2] == 0) else 3
+    if tube_radius is None:
+        tube_radius = 0.5 * np.linalg.norm(np.diff(meshes[0].points, axis=0), axis=1).mean()
+
+    # Substrate: a slab under the chain whose top face is the plane y = 0.
+    lo, hi = points.min(axis=0) - tube_radius, points.max(axis=0) + tube_radius
+    pad = 2 * tube_radius + 0.05 * np.ptp(points[:, 0])
+    substrate = pv.Box(bounds=(lo[0] - pad, hi[0] + pad, -pad, 0.0, lo[2] - pad, hi[2] + pad))
+    lo = np.minimum(lo, [lo[0] - pad, -pad, lo[2] - pad])
+    hi = np.maximum(hi, [hi[0] + pad, 0.0, hi[2] + pad])
+
+    width, height = window_size
+    cam = _auto_camera(lo, hi, dim, width / height)
+    cam.update(camera or {})
+
+    label = field if meshes[0].point_data[field].ndim == 1 else f"|{field}|"
+    font = max(8, round(height / 36))
+    bar = dict(title=label, color="black", vertical=False, position_x=0.55, position_y=0.8,
+               width=0.4, height=0.1, title_font_size=font, label_font_size=font)
+    if field in CATEGORICAL:
+        names, colors = CATEGORICAL[field]
+        style = dict(cmap=list(colors), clim=(-0.5, len(names) - 0.5), n_colors=len(names),
+                     annotations=dict(enumerate(names)), scalar_bar_args=dict(bar, n_labels=0))
+    else:
+        vmin = min(v.min() for v in values)
+        vmax = max(max(v.max() for v in values), vmin + 1e-12)
+        style = dict(cmap="viridis", clim=(vmin, vmax), scalar_bar_args=bar)
+
+    def tube(i):
+        pts, vals = meshes[i].points, values[i]
+        if field in CATEGORICAL:   # one colour per bead, switching half-way between beads
+            pts, vals = _split_bonds(pts, vals)
+        line = pv.PolyData(pts, lines=np.concatenate([[len(pts)], np.arange(len(pts))]))
+        line.point_data[label] = vals
+        return line.tube(radius=tube_radius, n_sides=24, capping=True)
+
+    indices = range(len(meshes)) if movie is not None or frames_dir is not None else [len(meshes) - 1]
+    written, gif_frames, mp4 = [], [], None
+    _headless()
+    plotter = pv.Plotter(off_screen=True, window_size=(width, height))
+    try:
+        plotter.set_background("white")
+        plotter.add_mesh(substrate, color=SUBSTRATE_COLOR)
+        chain = plotter.add_mesh(tube(indices[0]), scalars=label, smooth_shading=True, **style)
+        plotter.scalar_bars[label].SetTextPositionToPrecedeScalarBar()   # labels above, title below
+        _set_camera(plotter, cam)
+        if frames_dir is not None:
+            Path(frames_dir).mkdir(parents=True, exist_ok=True)
+        if movie is not None and Path(movie).suffix.lower() == ".mp4":
+            mp4 = imageio_ffmpeg.write_frames(str(movie), (width, height), fps=fps, codec="libx264",
+                                              macro_block_size=2, ffmpeg_log_level="error")
+            mp4.send(None)
+        for i in indices:
+            chain.mapper.dataset.copy_from(tube(i))
+            plotter.add_text(_caption(meshes[i], series[i][0]), position=(0.015, 0.9), viewport=True,
+                             font_size=font, color="black", name="caption")
+            plotter.reset_camera_clipping_range()
+            img = plotter.screenshot(return_img=True)
+            if frames_dir is not None:
+                written.append(Path(frames_dir) / f"frame_{i:06d}.png")
+                Image.fromarray(img).save(written[-1])
+            if mp4 is not None:
+                mp4.send(np.ascontiguousarray(img))
+            elif movie is not None:
+                gif_frames.append(Image.fromarray(img).convert("P", palette=Image.Palette.ADAPTIVE))
+        if out_png is not None:
+            Image.fromarray(img).save(out_png)
+            written.append(Path(out_png))
+        if gif_frames:
+            gif_frames[0].save(movie, save_all=True, append_images=gif_frames[1:],
+                               duration=round(1000 / fps), loop=0)
+        if movie is not None:
+            written.append(Path(movie))
+    finally:
+        if mp4 is not None:
+            mp4.close()
+        plotter.close()
+    return written

@@ -1,0 +1,120 @@
+"""The one loop: forces -> integrate -> constrain (the clamp) -> observers."""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import taichi as ti
+
+from .classify import classify
+from .forces import Probe
+from .integrators import make_integrator
+from .model import Model
+from .observers.base import Snapshot
+from .progress import Progress
+from .protocols import Segment
+from .state import State
+
+
+class SimulationError(RuntimeError):
+    """The run cannot go on (it diverged); the message says why, in one line."""
+
+
+class Simulation:
+    """Runs a Model through the segments of a protocol and feeds the observers."""
+
+    def __init__(self, model: Model, segments: list[Segment], integrator: str = "ab2",
+                 dt: float | None = None, observers=(), chunk: int = 200_000):
+        self.model = model
+        self.state = State(model)
+        self.segments = list(segments)
+        self.integrator = make_integrator(integrator, model, self.state)
+        self.dt = self.integrator.default_dt() if dt is None else dt
+        if self.dt > self.integrator.dt_max():
+            raise ValueError(f"integrator.dt: {self.dt:.3g} is above the stability bound "
+                             f"{self.integrator.dt_max():.3g} of {integrator} for these stiffnesses")
+        self.observers = list(observers)
+        self.chunk = chunk
+        self._total = Probe(model, self.state)
+        self._elastic = Probe(model, self.state, [n for n in model.terms.names()
+                                                   if n in ("stretch", "bend", "excluded_volume")])
+        self.compile_s = 0.0
+        self.wall_s = 0.0
+
+    @property
+    def n_steps(self) -> int:
+        return sum(int(round(s.duration / self.dt)) for s in self.segments)
+
+    def snapshot(self, leg: str, record: bool = True) -> Snapshot:
+        """Evaluate forces at the current positions and copy the state to numpy."""
+        m, st = self.model, self.state
+        energy = self._elastic.evaluate()
+        self._total.evaluate()
+        x = st.x.to_numpy()
+        f = st.f.to_numpy()
+        v = f / m.gamma
+        v[:, m.N - 2 :] = 0.0
+        return Snapshot(t=st.t, eps_y=np.full(m.R, st.eps_y), x=x, v=v, force=f,
+                        substrate=st.f_s.to_numpy(), friction=st.friction.to_numpy(),
+                        curvature=curvature(x, m.b0), leg=leg, record=record,
+                        energy=energy, states=classify(x, m.delta_x))
+
+    def _compile(self) -> None:
+        t0 = time.perf_counter()
+        self.integrator.advance(0, self.dt, 0.0)
+        self._total.evaluate()
+        self._elastic.evaluate()
+        ti.sync()
+        self.compile_s = time.perf_counter() - t0
+
+    def run(self, progress: bool = False) -> Snapshot:
+        """Run every segment; observers see each recorded instant. Returns the last snapshot."""
+        self._compile()
+        for obs in self.observers:
+            obs.begin(self)
+        bar = Progress(self.n_steps * self.dt, enabled=progress)
+        snap = None
+        try:
+            for seg in self.segments:
+                n = int(round(seg.duration / self.dt))
+                self._pin(seg.pinned)
+                while n > 0:
+                    k = min(n, self.chunk)
+                    t0 = time.perf_counter()
+                    self.integrator.advance(k, self.dt, seg.clamp_v)
+                    ti.sync()
+                    self.wall_s += time.perf_counter() - t0
+                    n -= k
+                    self._check_finite()
+                    bar.update(self.state.t, f"eps_y {self.state.eps_y:.3f}")
+                if seg.record:
+                    snap = self.snapshot(seg.leg)
+                    for obs in self.observers:
+                        obs.sample(snap)
+            if snap is None:
+                snap = self.snapshot("wait")
+        finally:
+            bar.close()
+            for obs in self.observers:
+                obs.close()
+        return snap
+
+    def _pin(self, pinned: bool) -> None:
+        mu = np.full(self.model.R, np.inf) if pinned else np.asarray(self.model.mu, dtype=float)
+        self.state.mu.from_numpy(mu)
+
+    def _check_finite(self) -> None:
+        if not np.isfinite(self.state.x.to_numpy()).all():
+            raise SimulationError(
+                f"the run diverged at t = {self.state.t:.6g} (a NaN or inf position): "
+                f"integrator.dt = {self.dt:.3g} is too large for these stiffnesses")
+
+
+def curvature(x: np.ndarray, b0: float) -> np.ndarray:
+    """[R, N] discrete curvature beta_i / b0 at the interior beads, 0 at the ends."""
+    e = np.diff(x, axis=1)
+    u = e / np.linalg.norm(e, axis=-1, keepdims=True)
+    c = np.clip(np.sum(u[:, 1:] * u[:, :-1], axis=-1), -1.0, 1.0)
+    k = np.zeros(x.shape[:2])
+    k[:, 1:-1] = np.arccos(c) / b0
+    return k

@@ -1,0 +1,46 @@
+"""Taichi fields of a batch: R rods x N beads x D dimensions (float64)."""
+from __future__ import annotations
+
+import numpy as np
+import taichi as ti
+
+from . import runtime
+from .model import Model
+
+
+@ti.data_oriented
+class State:
+    """Positions, the force history of the multistep integrators, and per-rod parameters."""
+
+    def __init__(self, model: Model):
+        runtime.init()
+        R, N, D = model.R, model.N, model.dim
+        self.model = model
+        vec = ti.types.vector(D, ti.f64)
+        self.x = ti.field(vec, shape=(R, N))         # bead positions [2 b0]
+        self.v = ti.field(vec, shape=(R, N))         # velocity F / gamma at the last force evaluation [u]
+        self.v_prev = ti.field(vec, shape=(R, N))    # velocity of the step before (Adams-Bashforth) [u]
+        self.f = ti.field(vec, shape=(R, N))         # total force on each bead [gamma u]
+        self.f_s = ti.field(vec, shape=(R, N))       # force of the substrate (T, N) [gamma u]
+        self.friction = ti.field(ti.i32, shape=(R, N))  # FREE / STICK / SLIP
+        self.mu = ti.field(ti.f64, shape=R)          # static friction coefficient
+        self.mu_k = ti.field(ti.f64, shape=R)        # kinetic friction coefficient
+        self.mg = ti.field(ti.f64, shape=R)          # weight of a bead [gamma u]
+        self.mu.from_numpy(np.asarray(model.mu, dtype=np.float64))
+        self.mu_k.from_numpy(np.asarray(model.mu_k, dtype=np.float64))
+        self.mg.from_numpy(np.asarray(model.mg, dtype=np.float64))
+        self.t = 0.0                                 # simulated time [2 b0 / u]
+        self.steps = 0                               # time steps taken
+        self.clamp_drop = model.eps_start * model.L  # distance the clamp has moved down [2 b0]
+        self.set_positions(model.initial_positions())
+
+    def set_positions(self, x: np.ndarray) -> None:
+        """Load [R, N, D] positions and forget the force history."""
+        self.x.from_numpy(np.ascontiguousarray(x, dtype=np.float64))
+        self.v_prev.fill(0.0)
+        self.history = False                         # True once v_prev holds a real step
+
+    @property
+    def eps_y(self) -> float:
+        """Nominal vertical strain 1 - y0 / L of the clamp."""
+        return self.clamp_drop / self.model.L

@@ -1,0 +1,27 @@
+"""Shared fixtures: small chains and a probe of the force terms."""
+import numpy as np
+import pytest
+
+from taichirod.forces import Probe
+from taichirod.model import paper_model
+from taichirod.state import State
+
+
+def probe(model, names):
+    """A State of ``model`` and a Probe of the named terms."""
+    state = State(model)
+    return state, Probe(model, state, names)
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(1234)
+
+
+@pytest.fixture
+def small_chain():
+    """A factory of a small paper chain (defaults: N = 8, 2D, no gravity)."""
+    def make(**kw):
+        kw.setdefault("N", 8)
+        return paper_model(**kw)
+    return make

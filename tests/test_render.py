@@ -1,0 +1,105 @@
+"""Off-screen rendering of a VTK series: stills are not blank, movies have one frame per VTK frame."""
+import imageio_ffmpeg
+import numpy as np
+import pytest
+from matplotlib.colors import to_rgb
+from PIL import Image
+
+from taichirod.observers.vtk import SeriesWriter
+from taichirod.render import SUBSTRATE_COLOR, render_series
+
+SIZE = (320, 240)
+N_FRAMES = 5
+
+
+def arc(n=30, k=0):
+    s = np.linspace(0.0, np.pi, n)
+    return np.column_stack([5.0 * np.cos(s), 0.5 + (3.0 - 0.3 * k) * np.sin(s)])
+
+
+def helix(n=40, k=0):
+    s = np.linspace(0.0, 4 * np.pi, n)
+    return np.column_stack([2.0 * np.cos(s), 0.5 + (0.5 + 0.05 * k) * s, 2.0 * np.sin(s)])
+
+
+def write_series(out_dir, shape):
+    """N_FRAMES frames of a chain: first third stick (blue), middle sixth slip (red), rest free."""
+    writer = SeriesWriter(out_dir)
+    for k in range(N_FRAMES):
+        x = shape(k=k)
+        n = len(x)
+        friction = np.zeros(n, dtype=np.int32)
+        friction[: n // 3], friction[n // 3 : n // 2] = 1, 2
+        writer.write(0.5 * k, x, {"friction": friction, "velocity": np.full((n, 3), 0.1 * k),
+                                  "curvature": np.linspace(0.0, 1.0, n)}, {"eps_y": 0.01 * k})
+    return writer.pvd_path
+
+
+@pytest.fixture(scope="module", params=[arc, helix], ids=["2d", "3d"])
+def series(request, tmp_path_factory):
+    return write_series(tmp_path_factory.mktemp(request.param.__name__), request.param)
+
+
+def masks(img):
+    """Boolean masks of the stick (blue) and slip (red) tube colours in an RGB image."""
+    r, g, b = (img[..., i].astype(int) for i in range(3))
+    return (b > 120) & (b - r > 60), (r > 120) & (r - b > 80) & (r - g > 50)
+
+
+def substrate_mask(img):
+    """Pixels of the (shaded) substrate colour: its chromaticity, whatever the brightness."""
+    rgb = img.astype(float)
+    total = rgb.sum(axis=2, keepdims=True)
+    target = np.array(to_rgb(SUBSTRATE_COLOR))
+    chroma = np.divide(rgb, total, out=np.zeros_like(rgb), where=total > 0)
+    return (np.abs(chroma - target / target.sum()).max(axis=2) < 0.02) & (total[..., 0] > 30)
+
+
+def test_still_not_blank_with_tube_colours(series, tmp_path):
+    png = tmp_path / "still.png"
+    assert render_series(series, out_png=png, window_size=SIZE) == [png]
+    img = np.asarray(Image.open(png).convert("RGB"))
+    assert img.shape == (SIZE[1], SIZE[0], 3)
+    assert img.std() > 20
+    assert len(np.unique(img.reshape(-1, 3), axis=0)) > 50
+    # The tube, below the band of caption and scalar bar, shows both states.
+    blue, red = masks(img[int(0.25 * SIZE[1]):])
+    assert blue.sum() > 100 and red.sum() > 20
+    # Framing: the chain spans a good part of the view and is not cut at the sides.
+    cols = np.flatnonzero((blue | red).any(axis=0))
+    assert cols.min() > 0 and cols.max() < SIZE[0] - 1 and cols.max() - cols.min() > 0.15 * SIZE[0]
+
+
+def test_gif_mp4_and_frames_one_per_vtk_frame(series, tmp_path):
+    gif, mp4 = tmp_path / "movie.gif", tmp_path / "movie.mp4"
+    written = render_series(series, movie=gif, frames_dir=tmp_path / "png", window_size=SIZE)
+    assert written[-1] == gif and len(written) == N_FRAMES + 1
+    with Image.open(gif) as im:
+        assert im.n_frames == N_FRAMES and im.size == SIZE
+    assert render_series(series, movie=mp4, field="velocity", window_size=SIZE, fps=10) == [mp4]
+    n_frames, secs = imageio_ffmpeg.count_frames_and_secs(str(mp4))
+    assert n_frames == N_FRAMES and secs == pytest.approx(N_FRAMES / 10, abs=0.15)
+
+    # Fixed camera: the substrate (never moving) has the same extent on screen in every frame.
+    frames = [np.asarray(Image.open(p).convert("RGB")).astype(int) for p in written[:-1]]
+    ground = [substrate_mask(f) for f in frames]
+    boxes = [np.array([rows.min(), rows.max(), cols.min(), cols.max()])   # ignoring stray pixels
+             for rows, cols in ((np.flatnonzero(g.sum(1) > 10), np.flatnonzero(g.sum(0) > 3))
+                                for g in ground)]
+    assert ground[0].sum() > 500
+    assert all(np.abs(b - boxes[0]).max() <= 2 for b in boxes)
+
+
+def test_camera_override_and_errors(series, tmp_path):
+    auto, custom = tmp_path / "auto.png", tmp_path / "custom.png"
+    render_series(series, out_png=auto, window_size=SIZE)
+    render_series(series, out_png=custom, window_size=SIZE, field="curvature",
+                  camera=dict(position=(0, 40, 0.1), focal_point=(0, 0, 0), view_up=(0, 0, -1),
+                              parallel_projection=False))
+    assert not np.array_equal(np.asarray(Image.open(auto)), np.asarray(Image.open(custom)))
+    with pytest.raises(KeyError):
+        render_series(series, out_png=auto, field="no_such_field")
+    with pytest.raises(ValueError):
+        render_series(series, movie=tmp_path / "movie.avi")
+    with pytest.raises(ValueError):
+        render_series(series, out_png=auto, camera=dict(zoom=2))
