@@ -24,17 +24,21 @@ class Simulation:
     """Runs a Model through the segments of a protocol and feeds the observers."""
 
     def __init__(self, model: Model, segments: list[Segment], integrator: str = "ab2",
-                 dt: float | None = None, observers=(), chunk: int = 200_000):
+                 dt: float | None = None, observers=(), chunk: int = 200_000,
+                 frame_every: float | None = None, integrator_options: dict | None = None):
+        """frame_every: simulated time between movie frames (snapshots with record=False)
+        handed to the observers besides the recorded instants; None: no frames."""
         self.model = model
         self.state = State(model)
         self.segments = list(segments)
-        self.integrator = make_integrator(integrator, model, self.state)
+        self.integrator = make_integrator(integrator, model, self.state, **(integrator_options or {}))
         self.dt = self.integrator.default_dt() if dt is None else dt
         if self.dt > self.integrator.dt_max():
             raise ValueError(f"integrator.dt: {self.dt:.3g} is above the stability bound "
                              f"{self.integrator.dt_max():.3g} of {integrator} for these stiffnesses")
         self.observers = list(observers)
         self.chunk = chunk
+        self.frame_steps = None if frame_every is None else max(1, int(round(frame_every / self.dt)))
         self._total = Probe(model, self.state)
         self._elastic = Probe(model, self.state, [n for n in model.terms.names()
                                                    if n in ("stretch", "bend", "excluded_volume")])
@@ -53,7 +57,8 @@ class Simulation:
         x = st.x.to_numpy()
         f = st.f.to_numpy()
         v = f / m.gamma
-        v[:, m.N - 2 :] = 0.0
+        prescribed = np.arange(m.N)[None, :] >= st.n_free.to_numpy()[:, None]
+        v[prescribed] = 0.0
         return Snapshot(t=st.t, eps_y=np.full(m.R, st.eps_y), x=x, v=v, force=f,
                         substrate=st.f_s.to_numpy(), friction=st.friction.to_numpy(),
                         curvature=curvature(x, m.b0), leg=leg, record=record,
@@ -75,11 +80,15 @@ class Simulation:
         bar = Progress(self.n_steps * self.dt, enabled=progress)
         snap = None
         try:
+            if self.frame_steps:
+                self._emit(self.snapshot("start", record=False))
             for seg in self.segments:
                 n = int(round(seg.duration / self.dt))
                 self._pin(seg.pinned)
                 while n > 0:
                     k = min(n, self.chunk)
+                    if self.frame_steps:
+                        k = min(k, self.frame_steps - self.state.steps % self.frame_steps)
                     t0 = time.perf_counter()
                     self.integrator.advance(k, self.dt, seg.clamp_v)
                     ti.sync()
@@ -87,10 +96,11 @@ class Simulation:
                     n -= k
                     self._check_finite()
                     bar.update(self.state.t, f"eps_y {self.state.eps_y:.3f}")
+                    if self.frame_steps and self.state.steps % self.frame_steps == 0:
+                        self._emit(self.snapshot(seg.leg, record=False))
                 if seg.record:
                     snap = self.snapshot(seg.leg)
-                    for obs in self.observers:
-                        obs.sample(snap)
+                    self._emit(snap)
             if snap is None:
                 snap = self.snapshot("wait")
         finally:
@@ -98,6 +108,10 @@ class Simulation:
             for obs in self.observers:
                 obs.close()
         return snap
+
+    def _emit(self, snap: Snapshot) -> None:
+        for obs in self.observers:
+            obs.sample(snap)
 
     def _pin(self, pinned: bool) -> None:
         mu = np.full(self.model.R, np.inf) if pinned else np.asarray(self.model.mu, dtype=float)

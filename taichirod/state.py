@@ -23,6 +23,8 @@ class State:
         self.f = ti.field(vec, shape=(R, N))         # total force on each bead [gamma u]
         self.f_s = ti.field(vec, shape=(R, N))       # force of the substrate (T, N) [gamma u]
         self.friction = ti.field(ti.i32, shape=(R, N))  # FREE / STICK / SLIP
+        self.n_free = ti.field(ti.i32, shape=R)      # beads 0..n_free-1 are free, the rest prescribed
+        self.n_free.fill(N - 2)                      # push: the two clamp beads N-2, N-1
         self.mu = ti.field(ti.f64, shape=R)          # static friction coefficient
         self.mu_k = ti.field(ti.f64, shape=R)        # kinetic friction coefficient
         self.mg = ti.field(ti.f64, shape=R)          # weight of a bead [gamma u]

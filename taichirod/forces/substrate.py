@@ -7,26 +7,34 @@ import taichi as ti
 from ..observers.base import FREE, SLIP, STICK
 
 
+@ti.func
+def lj_normal(y, eps, sig):
+    """N(y) = -dU_LJ/dy = eps sigma^12 / y^13 (12 - 6 y^6 / sigma^6), for y < y_c."""
+    q6 = (sig / y) ** 6
+    return eps * q6 * (12.0 * q6 - 6.0) / y
+
+
+@ti.func
+def lj_stiffness(y, eps, sig):
+    """-dN/dy = eps (156 sigma^12 / y^14 - 42 sigma^6 / y^8) > 0 near the wall."""
+    q6 = (sig / y) ** 6
+    return eps * q6 * (156.0 * q6 - 42.0) / (y * y)
+
+
 def build(model, state):
     x, f, f_s, v, friction = state.x, state.f, state.f_s, state.v, state.friction
-    mu, mu_k = state.mu, state.mu_k
+    mu, mu_k, n_free = state.mu, state.mu_k, state.n_free
     N, D, eps, sig, y_c = model.N, model.dim, model.eps_LJ, model.sigma, model.y_c
     use_v_th, v_th = model.terms.v_th, model.v_th
-    n_free = N - 2
-
-    @ti.func
-    def normal(y):
-        q6 = (sig / y) ** 6
-        return eps * q6 * (12.0 * q6 - 6.0) / y
 
     @ti.func
     def force(r):
-        for i in range(n_free):
+        for i in range(N):
             fs = ti.Vector.zero(ti.f64, D)
             state_i = FREE
             y = x[r, i][1]
-            if y < y_c:
-                n_i = normal(y)
+            if i < n_free[r] and y < y_c:
+                n_i = lj_normal(y, eps, sig)
                 t_int = f[r, i]
                 t_int[1] = 0.0                    # T~: the in-plane internal force
                 t_mag = t_int.norm()
@@ -50,9 +58,9 @@ def build(model, state):
     def energy(r) -> ti.f64:
         """LJ energy only: friction is not conservative."""
         e = 0.0
-        for i in range(n_free):
+        for i in range(N):
             y = x[r, i][1]
-            if y < y_c:
+            if i < n_free[r] and y < y_c:
                 q6 = (sig / y) ** 6
                 e += eps * (q6 * q6 - q6 + 0.25)
         return e

@@ -8,9 +8,10 @@ from .ab2 import AdamsBashforth2
 INTEGRATORS = {"ab2": AdamsBashforth2}
 
 
-def make_integrator(name, model, state):
+def make_integrator(name, model, state, **options):
+    """The integrator called ``name``; ``options`` go to its constructor (e.g. tol)."""
     try:
         cls = INTEGRATORS[name]
     except KeyError:
         raise ValueError(f"integrator.name: unknown integrator {name!r} (choose from {sorted(INTEGRATORS)})")
-    return cls(model, state)
+    return cls(model, state, **options)

@@ -30,23 +30,25 @@ class AdamsBashforth2:
 
     @ti.kernel
     def _advance(self, n: ti.i32, dt: ti.f64, clamp_v: ti.f64, euler_first: ti.i32):
-        x, v, f = ti.static(self.state.x, self.state.v, self.state.f)
+        x, v, f, n_free = ti.static(self.state.x, self.state.v, self.state.f, self.state.n_free)
         N, gamma = ti.static(self.model.N, self.model.gamma)
         for r in range(x.shape[0]):
             for s in range(n):
                 self._force(r)
-                for i in range(N - 2):
-                    vi = f[r, i] / gamma
-                    if euler_first != 0 and s == 0:
-                        x[r, i] += dt * vi
-                    else:
-                        x[r, i] += dt * (1.5 * vi - 0.5 * v[r, i])
-                    v[r, i] = vi
-                for i in range(N - 2, N):
-                    x[r, i][1] += dt * clamp_v
+                for i in range(N):
+                    if i < n_free[r]:
+                        vi = f[r, i] / gamma
+                        if euler_first != 0 and s == 0:
+                            x[r, i] += dt * vi
+                        else:
+                            x[r, i] += dt * (1.5 * vi - 0.5 * v[r, i])
+                        v[r, i] = vi
+                    else:                          # prescribed: the clamp (or the feeder)
+                        x[r, i][1] += dt * clamp_v
 
     def advance(self, n_steps: int, dt: float, clamp_v: float) -> None:
-        """Take n_steps of size dt while the clamp moves at clamp_v (negative: down)."""
+        """Take n_steps of size dt while the prescribed beads (i >= state.n_free) move
+        along y at clamp_v (negative: down)."""
         st = self.state
         self._advance(n_steps, dt, clamp_v, 0 if st.history else 1)
         if n_steps > 0:
