@@ -13,6 +13,9 @@ import numpy as np
 B0_PAPER = 0.5
 """The paper's bond length in its own unit of length 2 b0."""
 
+CLAMP_FACTORS = {"paper": 1.0, "second_order": 2.0}
+"""Bending stiffness of the clamp vertex over k_b, by clamp representation (forces/bend.py)."""
+
 
 @dataclass(frozen=True)
 class Terms:
@@ -55,6 +58,7 @@ class Model:
     v_th: float = math.inf       # static-friction velocity threshold [u]
     delta_x: float = 1e-4 * B0_PAPER  # amplitude of the initial x noise [2 b0]
     seed: int = 0
+    clamp_factor: float = 1.0    # k_b at the clamp vertex / k_b: 1 paper, 2 second order (forces/bend.py)
     initial: str = "straight"    # straight | buckled (the linear-theory pinned shape)
     eps_start: float = 0.0       # strain of the clamp at t = 0 [-]
 
@@ -107,10 +111,12 @@ class Model:
     def rate_max(self) -> float:
         """Upper bound of the stiffest relaxation rate, lambda_max of Hessian / gamma.
 
-        Stretch 4 k_st (a bond's two ends) plus bend 16 k_b / b0^2 (the (1,-2,1)
-        stencil of beta ~ |second difference| / b0), the Gershgorin bound.
+        Stretch 4 k_st (a bond's two ends) plus bend 4 (w_{i-1} + 2 w_i + w_{i+1}) k_b / b0^2
+        (the (1,-2,1) stencil of beta ~ |second difference| / b0, vertex weights w = 1 but
+        clamp_factor at the clamp vertex): the Gershgorin bound, 16 k_b / b0^2 for the paper.
         """
-        return (4.0 * self.k_st + 16.0 * self.k_b / self.b0**2) / self.gamma
+        bend = 4.0 * (3.0 + max(self.clamp_factor, 1.0)) * self.k_b / self.b0**2
+        return (4.0 * self.k_st + bend) / self.gamma
 
     def initial_positions(self) -> np.ndarray:
         """[R, N, D] positions at t = 0: straight, or buckled at eps_start."""
@@ -185,6 +191,7 @@ def paper_model(
     seed: int = 0,
     initial: str = "straight",
     eps_start: float = 0.0,
+    clamp: str = "paper",
 ) -> Model:
     """The paper's strip from its dimensionless groups.
 
@@ -192,8 +199,11 @@ def paper_model(
     are the paper's values for its chain of bond b0 = B0_PAPER. The strip's length
     is ``length`` (default (N - 2) B0_PAPER, the paper's chain); the chain then has
     b0 = length / (N - 2), and EI, EA and the drag per unit length are held at the
-    paper's values, so that N only refines the same strip.
+    paper's values, so that N only refines the same strip. ``clamp``: "paper" (k_b at the
+    clamp vertex as everywhere) or "second_order" (2 k_b there: see forces/bend.py).
     """
+    if clamp not in CLAMP_FACTORS:
+        raise ValueError(f"rod.clamp: must be one of {sorted(CLAMP_FACTORS)}, got {clamp!r}")
     L = (N - 2) * B0_PAPER if length is None else float(length)
     b0 = L / (N - 2)
     s = b0 / B0_PAPER                       # refinement ratio; 1 for the paper's chain
@@ -212,6 +222,7 @@ def paper_model(
         mu=mu, mu_k=tuple(mu_k_ratio * m for m in mu), L_over_Lg=G,
         v_th=math.inf if v_th is None else float(v_th),
         delta_x=1e-4 * b0, seed=seed, initial=initial, eps_start=eps_start,
+        clamp_factor=CLAMP_FACTORS[clamp],
     )
 
 

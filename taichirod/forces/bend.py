@@ -1,14 +1,24 @@
 """Bending, SM Eq. (3)/(5): U_b = k_b/2 sum_i beta_i^2, cos beta_i = u_{i+1} . u_i,
 F_i = -k_b [A_i - A_{i-1} + B_i - B_{i-1}] with A, B of the SM (beta / sin beta -> 1 as beta -> 0).
-The same code serves 2D and 3D: beta is the unsigned angle between successive bonds."""
+The same code serves 2D and 3D: beta is the unsigned angle between successive bonds.
+At the clamp vertex (bead n_free, the lower clamp bead) k_b is scaled by Model.clamp_factor:
+1 is the paper's chain; 2 gives that vertex half a Voronoi length (the clamp acts at the bead),
+which turns the O(b0 / L) error of the clamped end into O((b0 / L)^2)."""
 import taichi as ti
 
 from ..model import Model
 
 
 def build(model: Model, state):
-    x, f = state.x, state.f
-    N, k_b, D = model.N, model.k_b, model.dim
+    x, f, n_free = state.x, state.f, state.n_free
+    N, k_b, D, clamp_factor = model.N, model.k_b, model.dim, model.clamp_factor
+
+    @ti.func
+    def stiffness(r, i):
+        k = k_b
+        if i == n_free[r]:
+            k = k_b * clamp_factor
+        return k
 
     @ti.func
     def turning(ua, uc):
@@ -32,8 +42,9 @@ def build(model: Model, state):
             ratio = 1.0 + beta * beta / 6.0    # beta / sin(beta), series near 0
             if s > 1e-6:
                 ratio = beta / s
-            ga = -k_b * ratio * (uc - c * ua) / ba   # dU/d e_a
-            gc = -k_b * ratio * (ua - c * uc) / bc   # dU/d e_c
+            k = stiffness(r, i)
+            ga = -k * ratio * (uc - c * ua) / ba     # dU/d e_a
+            gc = -k * ratio * (ua - c * uc) / bc     # dU/d e_c
             f[r, i - 1] += ga
             f[r, i] += gc - ga
             f[r, i + 1] -= gc
@@ -45,7 +56,7 @@ def build(model: Model, state):
             ua = (x[r, i] - x[r, i - 1]).normalized()
             uc = (x[r, i + 1] - x[r, i]).normalized()
             beta, _s, _c = turning(ua, uc)
-            e += 0.5 * k_b * beta * beta
+            e += 0.5 * stiffness(r, i) * beta * beta
         return e
 
     return force, energy
