@@ -1,51 +1,234 @@
-"""taichirod run | info: parse, call the API, print one-line errors (exit status 2)."""
+"""taichirod run | info | render: parse, call the API, print one-line errors (exit status 2)."""
 from __future__ import annotations
 
 import argparse
+import json
+import math
+import os
 import sys
+from pathlib import Path
+
+from .scene import SceneError, load_scene
+from .scene.schema import POINT_FIELDS
+
+MAIN_HELP = """\
+Elastic strips and strings on a frictional substrate, after Sano, Yamaguchi & Wada,
+"Slip morphology of elastic strips on frictional rigid substrates". Scenes are TOML files
+(see scenes/ and README.md, "Scene files"); units are the paper's: length 2 b0,
+velocity u, force gamma u, time 2 b0 / u.
+
+examples:
+  taichirod info scenes/slip_cs.toml
+  taichirod run scenes/slip_cs.toml --out runs/slip_cs --set substrate.mu=0.3
+  taichirod render runs/slip_cs --movie runs/slip_cs/movie.gif --size 480x270
+"""
+
+RUN_HELP = """\
+Run a scene and write into DIR: observables.csv (one row per recorded instant and rod),
+final.csv (the last bead positions), summary.json (scene, model, timings) and, unless
+output.vtk = false, the VTK series series.pvd + frames/frame_000000.vtu (one series per
+rod for a sweep: series_rod000.pvd, ...). A progress bar (simulated time, eps_y or fed
+length, ETA) is drawn on a terminal; the run ends with a one-line summary. Bad input
+exits with status 2 and one line, e.g.
+  scene.toml: protocol.eps_max: must be in (0, 1), got 1.3
+
+examples:
+  taichirod run scenes/pinned.toml --out runs/pinned
+  taichirod run scenes/pinned.toml --out runs/mu --set 'sweep.mu=[0.2, 0.6, 1.0]'
+"""
+
+INFO_HELP = """\
+Print the numbers derived from a scene without running it: the strip length L, EI,
+L/L_g and L_g per rod, the time step and its stability bound, the number of steps,
+the active force terms, the records and VTK frames the run would write.
+"""
+
+RENDER_HELP = """\
+Render the VTK series of a run folder off-screen (pyvista): the chain as a tube of the
+bead radius coloured by a point field, the substrate, a caption with t and eps_y. Reads
+only DIR/series.pvd (or DIR/series_rod000.pvd, ... of a sweep: each is rendered, or the
+one of --rod) and the render table of the scene in DIR/summary.json, if there is one.
+Always writes a still of the last frame (default DIR/still.png; DIR/still_rod000.png,
+... for a sweep).
+
+examples:
+  taichirod render runs/slip_cs
+  taichirod render runs/slip_cs --movie runs/slip_cs/slip.mp4 --field curvature
+  taichirod render runs/mu --rod 1 --frames --size 480x270
+"""
 
 
-def _load(args):
-    from .scene import load_scene
-    return load_scene(args.scene, args.set or [])
+def _scene_name(args) -> str:
+    return Path(args.scene).name
+
+
+def _size(text: str) -> list[int]:
+    w, x, h = text.lower().partition("x")
+    if not (x and w.isdigit() and h.isdigit()) or min(int(w), int(h)) < 16:
+        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT in pixels (>= 16), got {text!r}")
+    return [int(w), int(h)]
+
+
+def _summary_line(out, s: dict) -> str:
+    states = " ".join(f"mu={r['mu']:.3g}" + (f",L/Lg={r['L_over_Lg']:.3g}" if r["L_over_Lg"] else "")
+                      + f":{r['state']}" for r in s["final"])
+    return (f"{out}: {s['steps']} steps to t = {s['t']:.4g} in {s['wall_s']:.1f} s "
+            f"(+{s['compile_s']:.1f} s compile), {s['label']}, {states}")
 
 
 def cmd_run(args) -> int:
     from .runner import run_scene
-    scene = _load(args)
-    s = run_scene(scene, args.out, progress=scene.output.progress and not args.quiet)
-    last = s["final"]
-    states = ", ".join(f"mu={r['mu']:.3g}:{r['state']}" for r in last)
-    print(f"{args.out}: {s['steps']} steps in {s['wall_s']:.2f} s (+{s['compile_s']:.2f} s compile), "
-          f"eps_y = {last[0]['eps_y']:.3f}, {states}")
+    scene = load_scene(args.scene, args.set or [])
+    out = args.out or scene.output.dir
+    if out is None:
+        raise SceneError(f"{_scene_name(args)}: output.dir: give --out DIR or output.dir")
+    s = run_scene(scene, out, progress=scene.output.progress and not args.quiet)
+    print(_summary_line(out, s))
     return 0
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(
-        prog="taichirod",
-        description="Taichi-accelerated elastic strips and strings on a frictional substrate "
-                    "(Sano, Yamaguchi & Wada, slip morphology of elastic strips).")
-    sub = parser.add_subparsers(dest="verb", required=True)
-    run = sub.add_parser("run", help="run a scene file", description="Run a TOML scene and write "
-                         "observables.csv, final.csv and summary.json into --out.")
+def cmd_info(args) -> int:
+    from .runner import build_simulation
+    scene = load_scene(args.scene, args.set or [])
+    sim = build_simulation(scene)
+    m, p = sim.model, scene.protocol
+    records = sum(seg.record for seg in sim.segments)
+    t_total = sum(seg.duration for seg in sim.segments)
+    print(f"{_scene_name(args)}: {m.dim}D, N = {m.N} beads, {m.R} rod{'s' * (m.R > 1)}")
+    print(f"  strip      L = {m.L:.6g}, b0 = {m.b0:.6g} [2 b0], EI = {m.EI:.6g} [gamma u (2 b0)^2]")
+    for r in range(m.R):
+        print(f"  rod {r:<6} mu = {m.mu[r]:.4g}, mu_k = {m.mu_k[r]:.4g}, "
+              f"L/L_g = {m.L_over_Lg[r]:.4g}, L_g = {m.L_g[r]:.6g} [2 b0]")
+    print(f"  terms      {', '.join(m.terms.names())}")
+    dt_max = sim.integrator.dt_max()
+    if math.isfinite(dt_max):
+        step, steps = f"dt = {sim.dt:.4g}, stability bound {dt_max:.4g} [2 b0 / u]", f"{sim.n_steps} steps"
+    else:
+        step, steps = f"adaptive step, tol = {scene.integrator.tol:g} L", "adaptive steps"
+    print(f"  integrator {sim.integrator.name}: {step}")
+    what = f"fed length {p.fed_length}" if p.kind == "feed" else f"eps_y to {p.eps_max:g}"
+    print(f"  protocol   {p.kind}, {what}: t = {t_total:.6g} [2 b0 / u], {steps}, {records} records")
+    if not scene.output.vtk:
+        print("  output     no VTK series")
+    elif sim.frame_steps:
+        print(f"  output     a VTK frame every {sim.frame_steps * sim.dt:.4g} [2 b0 / u] "
+              f"(~{sim.n_steps // sim.frame_steps + 1} frames) and at the records")
+    else:
+        print(f"  output     a VTK frame at each of the {records} records")
+    return 0
+
+
+def _render_settings(run_dir: Path) -> dict:
+    """render_series keywords from the scene in run_dir/summary.json (defaults without one)."""
+    from .scene.loader import validate
+    from .scene.schema import Scene
+    path = run_dir / "summary.json"
+    scene = validate(json.loads(path.read_text())["scene"], str(path)) if path.exists() else Scene()
+    r = scene.render
+    camera = {k: v for k, v in r.camera.model_dump().items() if v is not None}
+    return dict(field=r.field, fps=r.fps, window_size=r.window_size, tube_radius=r.tube_radius,
+                camera=camera or None, dim=scene.rod.dim if path.exists() else None)
+
+
+def _series(run_dir: Path, rod: int | None) -> list[Path]:
+    single = run_dir / "series.pvd"
+    batch = sorted(run_dir.glob("series_rod[0-9][0-9][0-9].pvd"))
+    if rod is not None:
+        want = single if single.exists() and rod == 0 else run_dir / f"series_rod{rod:03d}.pvd"
+        if not want.exists():
+            raise ValueError(f"{run_dir}: no series for --rod {rod}")
+        return [want]
+    if single.exists():
+        return [single]
+    if not batch:
+        raise ValueError(f"{run_dir}: no series.pvd (run the scene with output.vtk = true)")
+    return batch
+
+
+def _with_suffix(path: Path | None, suffix: str) -> Path | None:
+    return None if path is None else path.with_name(path.stem + suffix + path.suffix)
+
+
+def cmd_render(args) -> int:
+    from .render import render_series
+    run_dir = Path(args.dir)
+    settings = _render_settings(run_dir)
+    for key in ("field", "fps"):
+        if getattr(args, key) is not None:
+            settings[key] = getattr(args, key)
+    if args.size is not None:
+        settings["window_size"] = args.size
+    still = Path(args.still) if args.still else run_dir / "still.png"
+    movie = Path(args.movie) if args.movie else None
+    for pvd in _series(run_dir, args.rod):
+        suffix = pvd.stem.removeprefix("series")              # "" or "_rod003"
+        frames = run_dir / "png" / suffix.lstrip("_") if args.frames else None
+        written = render_series(pvd, out_png=_with_suffix(still, suffix),
+                                movie=_with_suffix(movie, suffix), frames_dir=frames, **settings)
+        shown = [p for p in written if p.parent != frames]
+        n_png = len(written) - len(shown)
+        print(f"{pvd}: " + ", ".join(map(str, shown)) + (f", {n_png} frames in {frames}" if frames else ""))
+    return 0
+
+
+def parser() -> argparse.ArgumentParser:
+    fmt = argparse.RawDescriptionHelpFormatter
+    top = argparse.ArgumentParser(prog="taichirod", description=MAIN_HELP, formatter_class=fmt)
+    sub = top.add_subparsers(dest="verb", required=True, metavar="{run,info,render}")
+    sets = dict(action="append", metavar="KEY=VALUE",
+                help="override a scene key, value in TOML syntax, e.g. --set substrate.mu=0.2 "
+                     "or --set 'sweep.mu=[0.2, 0.6]' (repeatable)")
+
+    run = sub.add_parser("run", help="run a scene file", description=RUN_HELP, formatter_class=fmt)
     run.add_argument("scene", help="the scene file (TOML)")
-    run.add_argument("--out", required=True, help="output folder (created if missing)")
-    run.add_argument("--set", action="append", metavar="KEY=VALUE",
-                     help="override a scene key, e.g. --set substrate.mu=0.2 (repeatable)")
+    run.add_argument("--out", metavar="DIR", help="output folder, created if missing "
+                     "(default: the scene's output.dir)")
+    run.add_argument("--set", **sets)
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.set_defaults(func=cmd_run)
-    args = parser.parse_args(argv)
-    from .scene import SceneError
+
+    info = sub.add_parser("info", help="print the derived numbers of a scene, without running it",
+                          description=INFO_HELP, formatter_class=fmt)
+    info.add_argument("scene", help="the scene file (TOML)")
+    info.add_argument("--set", **sets)
+    info.set_defaults(func=cmd_info)
+
+    ren = sub.add_parser("render", help="render the VTK series of a run: stills, movies",
+                         description=RENDER_HELP, formatter_class=fmt)
+    ren.add_argument("dir", metavar="DIR", help="a run folder written by taichirod run")
+    ren.add_argument("--movie", metavar="FILE", help="write a movie, .mp4 (ffmpeg) or .gif, one "
+                     "video frame per VTK frame")
+    ren.add_argument("--frames", action="store_true", help="write every frame as a PNG into DIR/png/")
+    ren.add_argument("--still", metavar="PNG", help="the still of the last frame (default DIR/still.png)")
+    ren.add_argument("--rod", type=int, metavar="K", help="render only rod K of a sweep")
+    ren.add_argument("--field", choices=POINT_FIELDS, help="point field that colours the tube: velocity, force, contact, "
+                     "friction, curvature (default: the scene's render.field)")
+    ren.add_argument("--fps", type=float, help="movie frames per second (default: render.fps)")
+    ren.add_argument("--size", type=_size, metavar="WxH", help="image size in pixels, e.g. 480x270 "
+                     "(default: render.window_size)")
+    ren.set_defaults(func=cmd_render)
+    return top
+
+
+def main(argv=None) -> int:
+    args = parser().parse_args(argv)
+    os.environ.setdefault("ENABLE_TAICHI_HEADER_PRINT", "False")   # before taichi is imported
     from .simulation import SimulationError
     try:
         return args.func(args)
-    except (SceneError, SimulationError, ValueError) as e:
+    except SceneError as e:
+        print(e, file=sys.stderr)
+    except ValueError as e:                       # from building the run: names a scene key
+        print(f"{_scene_name(args)}: {e}" if hasattr(args, "scene") else f"taichirod: {e}",
+              file=sys.stderr)
+    except KeyError as e:                         # render: a point field the series lacks
+        print(f"taichirod: {e.args[0]}", file=sys.stderr)
+    except (SimulationError, OSError) as e:
         print(f"taichirod: {e}", file=sys.stderr)
-        return 2
     except KeyboardInterrupt:
         print("taichirod: interrupted; the files written so far are kept", file=sys.stderr)
         return 130
+    return 2
 
 
 if __name__ == "__main__":

@@ -192,6 +192,7 @@ def paper_model(
     initial: str = "straight",
     eps_start: float = 0.0,
     clamp: str = "paper",
+    noise: float = 1e-4,
 ) -> Model:
     """The paper's strip from its dimensionless groups.
 
@@ -199,7 +200,8 @@ def paper_model(
     are the paper's values for its chain of bond b0 = B0_PAPER. The strip's length
     is ``length`` (default (N - 2) B0_PAPER, the paper's chain); the chain then has
     b0 = length / (N - 2), and EI, EA and the drag per unit length are held at the
-    paper's values, so that N only refines the same strip. ``clamp``: "paper" (k_b at the
+    paper's values, so that N only refines the same strip. ``noise``: delta_x / b0 of the
+    initial x noise (the SM's 1e-4). ``clamp``: "paper" (k_b at the
     clamp vertex as everywhere) or "second_order" (2 k_b there: see forces/bend.py).
     """
     if clamp not in CLAMP_FACTORS:
@@ -221,19 +223,20 @@ def paper_model(
         eps_LJ=eps_LJ * gamma * b0,
         mu=mu, mu_k=tuple(mu_k_ratio * m for m in mu), L_over_Lg=G,
         v_th=math.inf if v_th is None else float(v_th),
-        delta_x=1e-4 * b0, seed=seed, initial=initial, eps_start=eps_start,
+        delta_x=noise * b0, seed=seed, initial=initial, eps_start=eps_start,
         clamp_factor=CLAMP_FACTORS[clamp],
     )
 
 
 def from_scene(scene) -> Model:
-    """The Model of a validated scene (taichirod.scene.schema.Scene)."""
-    rod, sub = scene.rod, scene.substrate
-    mu = scene.sweep.mu if scene.sweep.mu else [sub.mu]
+    """The Model of a validated scene: one rod per entry of the sweep (mu and L_over_Lg
+    zipped when both are lists, a single list used alone), one rod without a sweep."""
+    rod, sub, sweep = scene.rod, scene.substrate, scene.sweep
+    n = len(sweep.mu or sweep.L_over_Lg or [None])
     return paper_model(
-        N=rod.N, length=rod.length, dim=rod.dim, mu=mu, mu_k_ratio=sub.mu_k_ratio,
-        L_over_Lg=scene.gravity.L_over_Lg, k_b=rod.k_b, k_st=rod.k_st, k_ex=rod.k_ex,
-        eps_LJ=rod.eps_LJ, self_contact=scene.self_contact.enabled, substrate=sub.enabled,
-        v_th=sub.v_th, seed=scene.seed, initial=rod.initial,
-        eps_start=scene.protocol.eps_start,
-    )
+        N=rod.N, length=rod.length, dim=rod.dim, mu=sweep.mu or [sub.mu] * n,
+        mu_k_ratio=sub.kinetic_ratio(), L_over_Lg=sweep.L_over_Lg or [scene.gravity.L_over_Lg] * n,
+        k_b=rod.k_b, k_st=rod.k_st, k_ex=scene.self_contact.k_ex, eps_LJ=rod.eps_LJ,
+        self_contact=scene.self_contact.enabled, substrate=sub.enabled, v_th=sub.v_th,
+        seed=scene.seed, initial=rod.initial, eps_start=scene.protocol.eps_start,
+        clamp=rod.clamp, noise=rod.noise)

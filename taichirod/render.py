@@ -72,7 +72,7 @@ def _auto_camera(lo, hi, dim: int, aspect: float) -> dict:
 
     2D: orthographic, looking along -z, y up; the box fills at most 90 % of the
     width and the heights 4 % to 74 % of the view. 3D: perspective from above
-    and to the side.
+    and to the side (its parallel_scale serves an override to an orthographic view).
     """
     center, size = (lo + hi) / 2, hi - lo
     if dim == 2:
@@ -85,7 +85,7 @@ def _auto_camera(lo, hi, dim: int, aspect: float) -> dict:
     direction = np.array([0.55, 0.6, 1.0]) / np.linalg.norm([0.55, 0.6, 1.0])
     distance = radius / np.sin(np.radians(15.0)) / 0.8   # 30 degree view angle, 20 % margin
     return dict(position=focal + distance * direction, focal_point=focal,
-                view_up=(0, 1, 0), parallel_projection=False)
+                view_up=(0, 1, 0), parallel_projection=False, parallel_scale=radius / 0.8)
 
 
 def _set_camera(plotter, cam: dict) -> None:
@@ -165,7 +165,8 @@ def render_series(pvd_path, out_png=None, movie=None, frames_dir=None, field: st
     try:
         plotter.set_background("white")
         plotter.add_mesh(substrate, color=SUBSTRATE_COLOR)
-        chain = plotter.add_mesh(tube(indices[0]), scalars=label, smooth_shading=True, **style)
+        chain = tube(indices[0])   # updated in place: the actor renders it through a normals filter
+        plotter.add_mesh(chain, scalars=label, smooth_shading=True, **style)
         plotter.scalar_bars[label].SetTextPositionToPrecedeScalarBar()   # labels above, title below
         _set_camera(plotter, cam)
         if frames_dir is not None:
@@ -175,7 +176,7 @@ def render_series(pvd_path, out_png=None, movie=None, frames_dir=None, field: st
                                               macro_block_size=2, ffmpeg_log_level="error")
             mp4.send(None)
         for i in indices:
-            chain.mapper.dataset.copy_from(tube(i))
+            chain.copy_from(tube(i))
             plotter.add_text(_caption(meshes[i], series[i][0]), position=(0.015, 0.9), viewport=True,
                              font_size=font, color="black", name="caption")
             plotter.reset_camera_clipping_range()

@@ -2,7 +2,11 @@
 
 DIR/observables.csv  one row per recorded instant and rod (observers/observables.py)
 DIR/final.csv        bead positions of the last state, chain order: rod, bead, x, y[, z]
-DIR/summary.json     the scene, the final state, timings, EI and L
+DIR/summary.json     the scene, the model, the integrator; once the run ends also the final
+                     rows, the step count and the timings (written first when the run starts,
+                     so that a killed run still says how to render its frames)
+DIR/series.pvd       the VTK series of frames DIR/frames/frame_000000.vtu (observers/vtk.py);
+                     a batch writes DIR/series_rod000.pvd + DIR/frames/rod000/, ... per rod
 """
 from __future__ import annotations
 
@@ -12,19 +16,39 @@ from pathlib import Path
 
 import numpy as np
 
+from . import protocols
 from .model import Model, from_scene
 from .observers.observables import ObservablesCSV, rows
-from .protocols import make_protocol
+from .observers.vtk import VTKObserver
 from .simulation import Simulation
 
 
-def build_simulation(scene, observers=()) -> Simulation:
-    model = from_scene(scene)
+def build_segments(scene, model: Model) -> list[protocols.Segment] | protocols.Feed:
+    """The clamp schedule, or the feed (its schedule, initial string and clamp height)."""
     p = scene.protocol
-    segments = make_protocol(p.kind, model.L, model.u, p.eps_max, p.d_eps, p.wait_factor,
-                             p.eps_start, p.settle)
-    return Simulation(model, segments, integrator=scene.integrator.name, dt=scene.integrator.dt,
-                      observers=observers, chunk=scene.integrator.chunk)
+    if p.kind == "feed":
+        return protocols.make_feed(model, p.height, p.fed_length, n_hang=p.n_hang,
+                                   samples=p.samples, wait=p.wait)
+    return protocols.make_protocol(p.kind, model.L, model.u, p.eps_max, p.d_eps, p.wait_factor,
+                                   p.eps_start, p.settle)
+
+
+def progress_label(scene):
+    """label(sim) -> str, what the progress bar and the summary line show besides t:
+    eps_y, or for the feed protocol the length of string below the clamp."""
+    if scene.protocol.kind == "feed":
+        return lambda sim: f"fed {sim.fed_length:.3f}"
+    return lambda sim: f"eps_y {sim.state.eps_y:.3f}"
+
+
+def build_simulation(scene, observers=()) -> Simulation:
+    """Allocate the fields of a scene's simulation; nothing is compiled or stepped yet."""
+    model = from_scene(scene)
+    it = scene.integrator
+    options = {"tol": it.tol, "dt_init": it.dt_init} if it.name == "implicit" else None
+    return Simulation(model, build_segments(scene, model), integrator=it.name, dt=it.dt,
+                      observers=observers, chunk=it.chunk, frame_every=scene.output.every,
+                      integrator_options=options)
 
 
 def write_final(path: Path, x: np.ndarray) -> None:
@@ -43,24 +67,36 @@ def describe(model: Model) -> dict:
             "terms": model.terms.names()}
 
 
+def _write_summary(path: Path, summary: dict) -> None:
+    path.write_text(json.dumps(summary, indent=2, default=float))
+
+
 def run_scene(scene, out_dir, progress: bool = False, extra_observers=()) -> dict:
     """Run a validated scene, writing its files into out_dir; returns the summary."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    sim = build_simulation(scene, [ObservablesCSV(out / "observables.csv"), *extra_observers])
-    t0 = time.perf_counter()
-    snap = sim.run(progress=progress)
-    write_final(out / "final.csv", snap.x)
+    observers = [ObservablesCSV(out / "observables.csv"), *extra_observers]
+    if scene.output.vtk:
+        observers.append(VTKObserver(out, scene.output.fields))
+    sim = build_simulation(scene, observers)
     summary = {
         "scene": scene.model_dump(mode="json"),
         "model": describe(sim.model),
         "integrator": {"name": sim.integrator.name, "dt": sim.dt, "dt_max": sim.integrator.dt_max()},
+    }
+    _write_summary(out / "summary.json", summary)
+    t0 = time.perf_counter()
+    label = progress_label(scene)
+    snap = sim.run(progress=progress, label=label)
+    write_final(out / "final.csv", snap.x)
+    summary.update({
         "final": rows(snap, sim.model),
+        "label": label(sim),
         "steps": sim.state.steps,
         "t": sim.state.t,
         "wall_s": sim.wall_s,
         "compile_s": sim.compile_s,
         "total_s": time.perf_counter() - t0,
-    }
-    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
+    })
+    _write_summary(out / "summary.json", summary)
     return summary

@@ -1,16 +1,25 @@
-"""`taichirod run` writes the files it promises, and bad input is one line with exit 2."""
+"""`taichirod run | info | render`: the files they promise, one-line errors with exit 2, help."""
 import csv
+import io
 import json
 import subprocess
 import sys
+import time
 
+import meshio
 import numpy as np
 import pytest
+from PIL import Image
 
+from taichirod import cli
+from taichirod.observers.vtk import read_series
+from taichirod.progress import Progress, clock
 from taichirod.protocols import make_protocol
 
 SHORT = ["--set", "protocol.eps_max=0.01", "--set", "protocol.d_eps=0.01",
          "--set", "protocol.wait_factor=0.1", "--set", "integrator.dt=2e-7"]
+T_SHORT = 0.01 * 14 * 1.1                  # push L d_eps, wait 0.1 of it
+FIELDS = {"velocity", "force", "contact", "friction", "curvature"}
 
 
 def taichirod(*args):
@@ -18,10 +27,18 @@ def taichirod(*args):
                           capture_output=True, text=True, timeout=300)
 
 
-def test_run_writes_observables_final_and_summary(tmp_path):
-    out = tmp_path / "run"
-    p = taichirod("run", "scenes/pinned.toml", "--out", str(out), *SHORT)
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    """One short run of the pinned scene with movie frames every 0.05 and a small render size."""
+    out = tmp_path_factory.mktemp("cli") / "run"
+    p = taichirod("run", "scenes/pinned.toml", "--out", str(out), *SHORT,
+                  "--set", "output.every=0.05", "--set", "render.window_size=[200, 120]")
     assert p.returncode == 0, p.stderr
+    return out, p
+
+
+def test_run_writes_observables_final_and_summary(run_dir):
+    out, p = run_dir
     rows = list(csv.DictReader(open(out / "observables.csv")))
     assert len(rows) == 1
     for col in ["t", "eps_y", "mu", "Fx", "Fy", "fx", "fy", "x_end", "state"]:
@@ -31,39 +48,144 @@ def test_run_writes_observables_final_and_summary(tmp_path):
     final = np.genfromtxt(out / "final.csv", delimiter=",", names=True)
     assert final.dtype.names == ("rod", "bead", "x", "y") and len(final) == 30
     s = json.loads((out / "summary.json").read_text())
-    assert s["steps"] == round((0.01 * 14 * 1.1) / 2e-7)
+    assert s["steps"] == round(T_SHORT / 2e-7)
     assert s["model"]["EI"] == pytest.approx(2.25e4) and s["model"]["L"] == pytest.approx(14.0)
     assert s["wall_s"] > 0 and s["compile_s"] > 0
+    assert s["scene"]["render"]["window_size"] == [200, 120]
     # f = F L^2 / EI, as the summary says
     assert float(rows[0]["fy"]) == pytest.approx(float(rows[0]["Fy"]) * 14.0**2 / 2.25e4, rel=1e-8)
+    # the one-line summary, no progress bar off a terminal
+    assert p.stdout.strip().splitlines()[-1] == (
+        f"{out}: {s['steps']} steps to t = {s['t']:.4g} in {s['wall_s']:.1f} s "
+        f"(+{s['compile_s']:.1f} s compile), eps_y 0.010, mu=1:P")
+    assert "\r" not in p.stderr
 
 
-def test_batch_rows_per_rod(tmp_path):
+def test_run_writes_vtk_series(run_dir):
+    out, _ = run_dir
+    series = read_series(out / "series.pvd")
+    # frames every 0.05 from t = 0, then the record at the end
+    assert [t for t, _ in series] == pytest.approx([0.0, 0.05, 0.1, 0.15, T_SHORT])
+    assert sorted(p.name for p in (out / "frames").iterdir()) == [f"frame_{k:06d}.vtu" for k in range(5)]
+    m = meshio.read(series[-1][1])
+    assert m.points.shape == (30, 3) and set(m.point_data) == FIELDS
+    assert m.field_data["eps_y"][0] == pytest.approx(0.01) and m.field_data["t"][0] == pytest.approx(T_SHORT)
+    final = np.genfromtxt(out / "final.csv", delimiter=",", names=True)
+    np.testing.assert_allclose(m.points[:, 0], final["x"], atol=1e-9)
+
+
+def test_render_reads_the_scene_render_table(run_dir):
+    out, _ = run_dir
+    p = taichirod("render", str(out), "--movie", str(out / "movie.gif"), "--frames")
+    assert p.returncode == 0, p.stderr
+    with Image.open(out / "still.png") as im:
+        assert im.size == (200, 120)                       # render.window_size of the run
+    with Image.open(out / "movie.gif") as im:
+        assert im.n_frames == 5
+    assert len(list((out / "png").glob("frame_*.png"))) == 5
+    p = taichirod("render", str(out), "--still", str(out / "big.png"), "--size", "240x160",
+                  "--field", "curvature")
+    assert p.returncode == 0, p.stderr
+    assert Image.open(out / "big.png").size == (240, 160)
+
+
+def test_batch_zips_the_sweep_and_writes_a_series_per_rod(tmp_path):
     out = tmp_path / "batch"
     p = taichirod("run", "scenes/pinned.toml", "--out", str(out), *SHORT,
-                  "--set", "sweep.mu=[0.5, 1.0]")
+                  "--set", "sweep.mu=[0.5, 1.0]", "--set", "sweep.L_over_Lg=[0.0, 0.5]")
     assert p.returncode == 0, p.stderr
     rows = list(csv.DictReader(open(out / "observables.csv")))
-    assert [float(r["mu"]) for r in rows] == [0.5, 1.0]
+    assert [(float(r["mu"]), float(r["L_over_Lg"])) for r in rows] == [(0.5, 0.0), (1.0, 0.5)]
     final = np.genfromtxt(out / "final.csv", delimiter=",", names=True)
     assert sorted(set(final["rod"])) == [0, 1]
+    assert sorted(q.name for q in out.glob("*.pvd")) == ["series_rod000.pvd", "series_rod001.pvd"]
+    p = taichirod("render", str(out), "--rod", "1", "--size", "64x48")
+    assert p.returncode == 0, p.stderr
+    assert [q.name for q in out.glob("still*.png")] == ["still_rod001.png"]
 
 
-@pytest.mark.parametrize("sets, message", [
-    (["protocol.eps_max=1.3"], "pinned.toml: protocol.eps_max: must be in (0, 1), got 1.3"),
-    (["rod.N=2"], "rod.N: must be >= 3, got 2"),
-    (["substrate.mu=-1"], "substrate.mu: must be >= 0, got -1"),
-    (["protocol.kind=twist"], "protocol.kind:"),
-    (["rod.colour=3"], "rod.colour: unknown key"),
-    (["integrator.dt=1e-5"], "integrator.dt: 1e-05 is above the stability bound"),
+def test_killed_run_leaves_a_readable_series_that_renders(tmp_path):
+    out = tmp_path / "killed"
+    proc = subprocess.Popen([sys.executable, "-m", "taichirod.cli", "run", "scenes/pinned.toml",
+                             "--out", str(out), "--set", "integrator.dt=2e-7",
+                             "--set", "output.every=0.005"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    pvd, deadline = out / "series.pvd", time.monotonic() + 120
+    while not (pvd.exists() and len(read_series(pvd)) >= 3) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    proc.kill()
+    proc.wait()
+    series = read_series(pvd)
+    assert len(series) >= 3 and not list(out.rglob("*.tmp"))
+    for _, frame in series:
+        assert len(meshio.read(frame).points) == 30
+    p = taichirod("render", str(out), "--size", "64x48")     # summary.json was written first
+    assert p.returncode == 0, p.stderr
+    assert Image.open(out / "still.png").size == (64, 48)
+
+
+def test_info_prints_derived_numbers_without_running(tmp_path):
+    p = taichirod("info", "scenes/pinned.toml", "--set", "gravity.L_over_Lg=0.5",
+                  "--set", "output.every=0.1")
+    assert p.returncode == 0, p.stderr
+    text = p.stdout
+    assert "L = 14," in text and "L/L_g = 0.5, L_g = 28 [2 b0]" in text
+    assert "terms      stretch, bend, substrate, gravity" in text
+    assert "dt = 1e-07, stability bound 2.137e-07" in text
+    assert f"{round(14 * 0.1 * 3 / 1e-7)} steps, 4 records" in text
+    assert "a VTK frame every 0.1" in text
+
+
+@pytest.mark.parametrize("args, message", [
+    (["run", "scenes/pinned.toml", "--set", "protocol.eps_max=1.3"],
+     "pinned.toml: protocol.eps_max: must be in (0, 1), got 1.3"),
+    (["run", "scenes/pinned.toml", "--set", "rod.colour=3"], "pinned.toml: rod.colour: unknown key"),
+    (["run", "scenes/pinned.toml", "--set", "integrator.dt=1e-5"],
+     "pinned.toml: integrator.dt: must be <= 2.14e-07, the stability bound of ab2 for these "
+     "stiffnesses, got 1e-05"),
+    (["info", "scenes/pinned.toml", "--set", "rod.N=2"], "pinned.toml: rod.N: must be >= 3, got 2"),
+    (["run", "scenes/no_such.toml"], "no_such.toml: cannot read the scene file"),
+    (["render", "scenes"], "taichirod: scenes: no series.pvd"),
 ])
-def test_bad_input_is_one_line(tmp_path, sets, message):
-    args = [a for s in sets for a in ("--set", s)]
-    p = taichirod("run", "scenes/pinned.toml", "--out", str(tmp_path / "x"), *args)
+def test_bad_input_is_one_line(tmp_path, args, message):
+    p = taichirod(*args, "--out", str(tmp_path / "x")) if args[0] == "run" else taichirod(*args)
     assert p.returncode == 2
     err = p.stderr.strip().splitlines()
     assert len(err) == 1 and message in err[0], p.stderr
     assert "Traceback" not in p.stderr
+
+
+def test_info_of_a_feed():
+    p = taichirod("info", "scenes/pinned.toml", "--set", "protocol.kind=feed", "--set", "protocol.height=4",
+                  "--set", "protocol.fed_length=5.25", "--set", "protocol.samples=10")
+    assert p.returncode == 0, p.stderr
+    # fed from (n_hang - 1/2) b0 = 1.25 to 5.25 at u = 1, recorded 10 times
+    assert "protocol   feed, fed length 5.25: t = 4 [2 b0 / u]" in p.stdout and "10 records" in p.stdout
+
+
+@pytest.mark.parametrize("verb, words", [
+    ([], ["run", "info", "render", "examples:"]),
+    (["run"], ["--out", "--set", "--quiet", "series.pvd", "exits with status 2"]),
+    (["info"], ["stability bound", "L_g"]),
+    (["render"], ["--movie", "--frames", "--rod", "--field", "--fps", "--size", "summary.json"]),
+])
+def test_help_of_each_verb(capsys, verb, words):
+    with pytest.raises(SystemExit) as e:
+        cli.main([*verb, "--help"])
+    assert e.value.code == 0
+    text = capsys.readouterr().out
+    assert all(w in text for w in words), text
+
+
+def test_progress_bar_shows_time_label_and_eta():
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+    bar = Progress(total=4.0, stream=Tty())
+    line = bar.line(1.0, "eps_y 0.125", now=bar.t0 + 10.0)
+    assert "25.0%" in line and "t 1 / 4" in line and "eps_y 0.125" in line and "ETA 30 s" in line
+    assert [clock(s) for s in (12, 187, 3723, float("nan"))] == ["12 s", "3:07", "1:02:03", "--"]
+    assert not Progress(total=1.0, stream=io.StringIO()).enabled     # not a terminal: no bar
 
 
 def test_protocol_segments():

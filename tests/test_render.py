@@ -1,4 +1,6 @@
 """Off-screen rendering of a VTK series: stills are not blank, movies have one frame per VTK frame."""
+from pathlib import Path
+
 import imageio_ffmpeg
 import numpy as np
 import pytest
@@ -7,19 +9,10 @@ from PIL import Image
 
 from taichirod.observers.vtk import SeriesWriter
 from taichirod.render import SUBSTRATE_COLOR, render_series
+from shapes import arc, helix
 
 SIZE = (320, 240)
 N_FRAMES = 5
-
-
-def arc(n=30, k=0):
-    s = np.linspace(0.0, np.pi, n)
-    return np.column_stack([5.0 * np.cos(s), 0.5 + (3.0 - 0.3 * k) * np.sin(s)])
-
-
-def helix(n=40, k=0):
-    s = np.linspace(0.0, 4 * np.pi, n)
-    return np.column_stack([2.0 * np.cos(s), 0.5 + (0.5 + 0.05 * k) * s, 2.0 * np.sin(s)])
 
 
 def write_series(out_dir, shape):
@@ -88,6 +81,9 @@ def test_gif_mp4_and_frames_one_per_vtk_frame(series, tmp_path):
                                 for g in ground)]
     assert ground[0].sum() > 500
     assert all(np.abs(b - boxes[0]).max() <= 2 for b in boxes)
+    # ... while the chain moves: every frame redraws the tube, not only the caption.
+    tubes = [np.logical_or(*masks(f[int(0.25 * SIZE[1]):])) for f in frames]
+    assert all((a != b).sum() > 30 for a, b in zip(tubes, tubes[1:]))
 
 
 def test_camera_override_and_errors(series, tmp_path):
@@ -103,3 +99,13 @@ def test_camera_override_and_errors(series, tmp_path):
         render_series(series, movie=tmp_path / "movie.avi")
     with pytest.raises(ValueError):
         render_series(series, out_png=auto, camera=dict(zoom=2))
+
+
+def test_committed_renders_are_small_and_shown():
+    root = Path(__file__).resolve().parents[1]
+    files = sorted((root / "renders").glob("*.png")) + sorted((root / "renders").glob("*.gif"))
+    assert len(files) >= 4
+    readme = (root / "README.md").read_text()
+    for path in files:
+        assert path.stat().st_size < 2 * 2**20, f"{path.name} is over 2 MB"
+        assert f"(renders/{path.name})" in readme, f"README.md does not show {path.name}"

@@ -8,20 +8,9 @@ import pyvista as pv
 
 from taichirod.observers.base import FREE, SLIP, STICK, Snapshot
 from taichirod.observers.vtk import SeriesWriter, VTKObserver, read_series
+from shapes import arc, helix
 
 FIELDS = ("velocity", "force", "contact", "friction", "curvature")
-
-
-def arc(n=30, k=0):
-    """A planar arch of n beads standing on y = 0.5, flattening with k."""
-    s = np.linspace(0.0, np.pi, n)
-    return np.column_stack([5.0 * np.cos(s), 0.5 + (3.0 - 0.2 * k) * np.sin(s)])
-
-
-def helix(n=40, k=0):
-    """A vertical helix of n beads, stretching with k."""
-    s = np.linspace(0.0, 4 * np.pi, n)
-    return np.column_stack([2.0 * np.cos(s), 0.5 + (0.5 + 0.05 * k) * s, 2.0 * np.sin(s)])
 
 
 def snapshot(x, t, eps_y):
@@ -110,8 +99,12 @@ def test_batch_of_three_rods_gives_three_series(tmp_path):
         assert m.field_data["rod"][0] == r and m.field_data["eps_y"][0] == pytest.approx(0.1 * r)
 
 
-def test_every_keeps_one_sample_in_every(tmp_path):
-    obs = VTKObserver(tmp_path, every=2)
-    for k in range(5):
-        obs.sample(snapshot(arc(k=k)[None], t=float(k), eps_y=[0.0]))
-    assert [t for t, _ in read_series(tmp_path / "series.pvd")] == [0.0, 2.0, 4.0]
+def test_chosen_fields_and_no_frame_twice_at_one_time(tmp_path):
+    obs = VTKObserver(tmp_path, fields=["friction", "curvature"])
+    for t in (0.0, 1.0, 1.0, 2.0):             # a record that falls on a movie frame: once
+        obs.sample(snapshot(arc()[None], t=t, eps_y=[0.0]))
+    series = read_series(tmp_path / "series.pvd")
+    assert [t for t, _ in series] == [0.0, 1.0, 2.0]
+    assert set(meshio.read(series[0][1]).point_data) == {"friction", "curvature"}
+    with pytest.raises(ValueError):
+        VTKObserver(tmp_path, fields=["speed"])

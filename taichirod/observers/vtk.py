@@ -17,6 +17,7 @@ from xml.sax.saxutils import quoteattr
 import meshio
 import numpy as np
 
+from ..scene.schema import POINT_FIELDS
 from .base import Observer, Snapshot
 
 
@@ -104,21 +105,23 @@ def read_series(pvd_path) -> list[tuple[float, Path]]:
 
 
 class VTKObserver(Observer):
-    """Writes every ``every``-th snapshot as one VTK frame per rod.
+    """Writes every snapshot it is handed (records and movie frames) as one VTK frame per rod.
 
     One rod: ``out_dir/series.pvd`` + ``out_dir/frames/frame_000000.vtu``.
     R > 1 rods: ``out_dir/series_rod003.pvd`` + ``out_dir/frames/rod003/frame_000000.vtu``.
-    Point data: ``velocity`` and ``force`` [N, 3] (2D padded with 0), ``contact``
-    [N] 0/1, ``friction`` [N] 0 free / 1 stick / 2 slip, ``curvature`` [N];
-    field data: ``t``, ``eps_y``, ``rod``.
+    Point data (``fields``, default all): ``velocity`` and ``force`` [N, 3] (2D padded
+    with 0), ``contact`` [N] 0/1, ``friction`` [N] 0 free / 1 stick / 2 slip,
+    ``curvature`` [N]; field data: ``t``, ``eps_y``, ``rod``. A snapshot at the time of
+    the frame before (a record that falls on a movie frame) is not written twice.
     """
 
-    def __init__(self, out_dir, every: int = 1):
-        if every < 1:
-            raise ValueError(f"every must be >= 1, got {every}")
+    def __init__(self, out_dir, fields=POINT_FIELDS):
+        unknown = set(fields) - set(POINT_FIELDS)
+        if unknown:
+            raise ValueError(f"unknown point fields {sorted(unknown)}; choose from {POINT_FIELDS}")
         self.out_dir = Path(out_dir)
-        self.every = every
-        self._n_samples = 0
+        self.fields = tuple(fields)
+        self._last_t = None
         self._writers: list[SeriesWriter] | None = None
 
     def _make_writers(self, n_rods: int) -> list[SeriesWriter]:
@@ -128,17 +131,18 @@ class VTKObserver(Observer):
                 for r in range(n_rods)]
 
     def sample(self, snap: Snapshot) -> None:
-        keep = self._n_samples % self.every == 0
-        self._n_samples += 1
-        if not keep:
+        if snap.t == self._last_t:
             return
+        self._last_t = snap.t
         if self._writers is None:
             self._writers = self._make_writers(snap.n_rods)
         for r, writer in enumerate(self._writers):
-            writer.write(snap.t, snap.x[r], {
+            data = {
                 "velocity": _pad3(snap.v[r]),
                 "force": _pad3(snap.force[r]),
                 "contact": snap.contact[r].astype(np.int32),
                 "friction": np.asarray(snap.friction[r], dtype=np.int32),
                 "curvature": np.asarray(snap.curvature[r], dtype=np.float64),
-            }, {"eps_y": float(snap.eps_y[r]), "rod": r})
+            }
+            writer.write(snap.t, snap.x[r], {name: data[name] for name in self.fields},
+                         {"eps_y": float(snap.eps_y[r]), "rod": r})

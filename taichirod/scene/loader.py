@@ -1,7 +1,10 @@
-"""Load a TOML scene: ``include`` (relative path, merged under this file's tables),
-``--set key=value`` overrides, then strict validation. Every failure is one line."""
+"""Load a TOML scene: ``include`` (a path relative to the file, or a list of them, merged
+under this file's tables), ``--set key=value`` overrides (values parsed as TOML), then
+strict validation. Every failure is a SceneError whose message is one line,
+``scene.toml: table.key: what is wrong, got value``."""
 from __future__ import annotations
 
+import difflib
 import tomllib
 from pathlib import Path
 
@@ -23,19 +26,21 @@ def _merge(base: dict, top: dict) -> dict:
 
 def _read(path: Path, seen: tuple = ()) -> dict:
     if path in seen:
-        raise SceneError(f"{path}: include: circular include")
+        raise SceneError(f"{path.name}: include: circular include")
     try:
         data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise SceneError(f"{path}: no such scene file")
+    except OSError as e:
+        raise SceneError(f"{path}: cannot read the scene file: {e.strerror}")
     except tomllib.TOMLDecodeError as e:
-        raise SceneError(f"{path}: not valid TOML: {e}")
-    inc = data.pop("include", None)
-    if inc is None:
-        return data
-    if not isinstance(inc, str):
-        raise SceneError(f"{path}: include: must be a file name, got {inc!r}")
-    return _merge(_read((path.parent / inc).resolve(), seen + (path,)), data)
+        raise SceneError(f"{path.name}: not valid TOML: {e}")
+    inc = data.pop("include", [])
+    files = [inc] if isinstance(inc, str) else inc
+    if not isinstance(files, list) or not all(isinstance(f, str) for f in files):
+        raise SceneError(f"{path.name}: include: must be a file name or a list of them, got {inc!r}")
+    base: dict = {}
+    for f in files:                                   # later files override earlier ones
+        base = _merge(base, _read((path.parent / f).resolve(), seen + (path,)))
+    return _merge(base, data)
 
 
 def _parse_value(text: str):
@@ -62,14 +67,22 @@ def apply_sets(data: dict, sets: list[str], source: str) -> dict:
     return data
 
 
-def _range(loc: tuple) -> str | None:
-    """'must be in (0, 1)', '>= 0', ... from the bounds of the schema field at loc."""
-    model, info = Scene, None
-    for key in loc:
-        info = model.model_fields.get(key) if hasattr(model, "model_fields") else None
+def _table(loc: tuple):
+    """The schema class of the table holding the key at loc, or None."""
+    model = Scene
+    for key in loc[:-1]:
+        info = getattr(model, "model_fields", {}).get(key)
         if info is None:
             return None
         model = info.annotation
+    return model if hasattr(model, "model_fields") else None
+
+
+def _range(loc: tuple) -> str | None:
+    """'must be in (0, 1)', '>= 0', ... from the bounds of the schema field at loc."""
+    info = getattr(_table(loc), "model_fields", {}).get(loc[-1])
+    if info is None:
+        return None
     lo = hi = None
     for m in info.metadata:
         for attr, side in (("gt", "("), ("ge", "[")):
@@ -87,17 +100,34 @@ def _range(loc: tuple) -> str | None:
     return None
 
 
+def _unknown(loc: tuple) -> str:
+    """'unknown key' with the closest key of the same table, if there is one."""
+    keys = list(getattr(_table(loc), "model_fields", {}))
+    close = difflib.get_close_matches(str(loc[-1]), keys, n=1)
+    return "unknown key" + (f"; did you mean {close[0]}?" if close else "")
+
+
+TABLE_TYPES = ("model_type", "model_attributes_type", "dict_type")
+WORDS = (("Input should be", "must be"), ("greater than or equal to", ">="), ("greater than", ">"),
+         ("less than or equal to", "<="), ("less than", "<"))
+"""pydantic's words -> the short form of our messages, in this order."""
+
+
 def _describe(err: dict) -> str:
     loc = tuple(p for p in err["loc"] if not isinstance(p, int))
     where = ".".join(map(str, loc)) or "scene"
     kind = err["type"]
     if kind == "extra_forbidden":
-        return f"{where}: unknown key"
+        return f"{where}: {_unknown(loc)}"
     msg = err["msg"].removeprefix("Value error, ")
     if kind == "value_error" and ":" in msg:
         return msg                                   # our own validators name the key already
     if kind in ("greater_than", "greater_than_equal", "less_than", "less_than_equal"):
         msg = _range(loc) or msg
+    elif kind in TABLE_TYPES:
+        msg = "must be a table"
+    for words, sign in WORDS:
+        msg = msg.replace(words, sign)
     return f"{where}: {msg}, got {err.get('input')!r}"
 
 

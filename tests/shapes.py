@@ -1,0 +1,14 @@
+"""Synthetic chains for the VTK and render tests (no simulation needed)."""
+import numpy as np
+
+
+def arc(n=30, k=0):
+    """A planar arch of n beads standing on y = 0.5, flattening with k."""
+    s = np.linspace(0.0, np.pi, n)
+    return np.column_stack([5.0 * np.cos(s), 0.5 + (3.0 - 0.3 * k) * np.sin(s)])
+
+
+def helix(n=40, k=0):
+    """A vertical helix of n beads, stretching with k."""
+    s = np.linspace(0.0, 4 * np.pi, n)
+    return np.column_stack([2.0 * np.cos(s), 0.5 + (0.5 + 0.05 * k) * s, 2.0 * np.sin(s)])
