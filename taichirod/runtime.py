@@ -1,7 +1,8 @@
-"""The one place where Taichi is initialised: CPU backend, float64."""
-from __future__ import annotations
+"""The one place where Taichi is initialised: CPU backend, float64.
 
-
+advanced_optimization is off: it made the implicit integrator's kernel compile 10x slower
+(150 s against 13 s, measured) for no measurable gain in speed of these serial per-rod loops.
+"""
 import taichi as ti
 
 _ready = False
@@ -11,5 +12,6 @@ def init() -> None:
     """Initialise Taichi once per process (CPU, x64, float64)."""
     global _ready
     if not _ready:
-        ti.init(arch=ti.cpu, default_fp=ti.f64, default_ip=ti.i32, log_level=ti.WARN)
+        ti.init(arch=ti.cpu, default_fp=ti.f64, default_ip=ti.i32, log_level=ti.WARN,
+                advanced_optimization=False)
         _ready = True

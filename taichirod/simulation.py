@@ -1,4 +1,4 @@
-"""The one loop: forces -> integrate -> constrain (the clamp) -> observers."""
+"""The one loop: forces -> integrate -> constrain (the clamp, the feed) -> observers."""
 from __future__ import annotations
 
 import time
@@ -8,11 +8,12 @@ import taichi as ti
 
 from .classify import classify
 from .forces import Probe
+from .forces.cell_list import check_overflow
 from .integrators import make_integrator
 from .model import Model
 from .observers.base import Snapshot
 from .progress import Progress
-from .protocols import Segment
+from .protocols import Feed, Segment
 from .state import State
 
 
@@ -23,27 +24,40 @@ class SimulationError(RuntimeError):
 class Simulation:
     """Runs a Model through the segments of a protocol and feeds the observers."""
 
-    def __init__(self, model: Model, segments: list[Segment], integrator: str = "ab2",
+    def __init__(self, model: Model, segments: list[Segment] | Feed, integrator: str = "ab2",
                  dt: float | None = None, observers=(), chunk: int = 200_000,
                  frame_every: float | None = None, integrator_options: dict | None = None):
         """frame_every: simulated time between movie frames (snapshots with record=False)
-        handed to the observers besides the recorded instants; None: no frames."""
+        handed to the observers besides the recorded instants; None: no frames.
+        segments may be a protocols.Feed: its initial string, and beads released at its clamp."""
         self.model = model
         self.state = State(model)
-        self.segments = list(segments)
+        self.feed = segments if isinstance(segments, Feed) else None
+        self.segments = list(self.feed.segments if self.feed else segments)
+        if self.feed:
+            self.state.set_positions(self.feed.positions)
+            self.state.n_free.fill(self.feed.n_free)
+            self.state.clamp_drop = 0.0
         self.integrator = make_integrator(integrator, model, self.state, **(integrator_options or {}))
         self.dt = self.integrator.default_dt() if dt is None else dt
         if self.dt > self.integrator.dt_max():
-            raise ValueError(f"integrator.dt: {self.dt:.3g} is above the stability bound "
-                             f"{self.integrator.dt_max():.3g} of {integrator} for these stiffnesses")
+            raise ValueError(f"integrator.dt: must be <= {self.integrator.dt_max():.3g}, the "
+                             f"stability bound of {integrator} for these stiffnesses, got {self.dt:.3g}")
         self.observers = list(observers)
         self.chunk = chunk
         self.frame_steps = None if frame_every is None else max(1, int(round(frame_every / self.dt)))
+        # a fed bead moves < b0 / 20 between two release checks
+        self.feed_chunk = max(1, int(0.05 * model.b0 / (model.u * self.dt)))
         self._total = Probe(model, self.state)
         self._elastic = Probe(model, self.state, [n for n in model.terms.names()
                                                    if n in ("stretch", "bend", "excluded_volume")])
         self.compile_s = 0.0
         self.wall_s = 0.0
+
+    @property
+    def fed_length(self) -> float:
+        """Feed: the length of string below the clamp point H, fed_length_0 + u t [2 b0]."""
+        return self.feed.fed_length_0 + self.state.clamp_drop
 
     @property
     def n_steps(self) -> int:
@@ -54,6 +68,7 @@ class Simulation:
         m, st = self.model, self.state
         energy = self._elastic.evaluate()
         self._total.evaluate()
+        self.integrator.publish_forces()
         x = st.x.to_numpy()
         f = st.f.to_numpy()
         v = f / m.gamma
@@ -72,8 +87,10 @@ class Simulation:
         ti.sync()
         self.compile_s = time.perf_counter() - t0
 
-    def run(self, progress: bool = False) -> Snapshot:
-        """Run every segment; observers see each recorded instant. Returns the last snapshot."""
+    def run(self, progress: bool = False, label=None) -> Snapshot:
+        """Run every segment; observers see each recorded instant. Returns the last snapshot.
+        label(sim) -> str: what the progress bar shows besides t (default eps_y)."""
+        label = label or (lambda sim: f"eps_y {sim.state.eps_y:.3f}")
         self._compile()
         for obs in self.observers:
             obs.begin(self)
@@ -82,21 +99,27 @@ class Simulation:
         try:
             if self.frame_steps:
                 self._emit(self.snapshot("start", record=False))
+            done = 0                                  # time quanta dt advanced so far
             for seg in self.segments:
                 n = int(round(seg.duration / self.dt))
                 self._pin(seg.pinned)
                 while n > 0:
                     k = min(n, self.chunk)
                     if self.frame_steps:
-                        k = min(k, self.frame_steps - self.state.steps % self.frame_steps)
+                        k = min(k, self.frame_steps - done % self.frame_steps)
+                    if self.feed and seg.clamp_v != 0.0:
+                        k = min(k, self.feed_chunk)
                     t0 = time.perf_counter()
                     self.integrator.advance(k, self.dt, seg.clamp_v)
                     ti.sync()
                     self.wall_s += time.perf_counter() - t0
                     n -= k
+                    done += k
                     self._check_finite()
-                    bar.update(self.state.t, f"eps_y {self.state.eps_y:.3f}")
-                    if self.frame_steps and self.state.steps % self.frame_steps == 0:
+                    if self.feed:
+                        self._release()
+                    bar.update(self.state.t, label(self))
+                    if self.frame_steps and done % self.frame_steps == 0:
                         self._emit(self.snapshot(seg.leg, record=False))
                 if seg.record:
                     snap = self.snapshot(seg.leg)
@@ -117,11 +140,23 @@ class Simulation:
         mu = np.full(self.model.R, np.inf) if pinned else np.asarray(self.model.mu, dtype=float)
         self.state.mu.from_numpy(mu)
 
+    def _release(self) -> None:
+        """Free the prescribed beads that have passed below the feed's clamp point H."""
+        y = self.state.x.to_numpy()[0, :, 1]             # every rod is fed alike
+        n = n0 = int(self.state.n_free.to_numpy()[0])
+        while n < self.model.N - 2 and y[n] < self.feed.height:
+            n += 1
+        if n > n0:
+            self.state.n_free.fill(n)
+
     def _check_finite(self) -> None:
         if not np.isfinite(self.state.x.to_numpy()).all():
             raise SimulationError(
                 f"the run diverged at t = {self.state.t:.6g} (a NaN or inf position): "
                 f"integrator.dt = {self.dt:.3g} is too large for these stiffnesses")
+        lost = check_overflow(self.state)
+        if lost:
+            raise SimulationError(f"at t = {self.state.t:.6g}: {lost}")
 
 
 def curvature(x: np.ndarray, b0: float) -> np.ndarray:

@@ -4,8 +4,9 @@ The clamp (beads N-2, N-1) is prescribed: its height follows the protocol's clam
 velocity exactly; every other bead follows gamma dr/dt = F (SM Eq. 1).
 """
 from .ab2 import AdamsBashforth2
+from .implicit import BackwardEuler
 
-INTEGRATORS = {"ab2": AdamsBashforth2}
+INTEGRATORS = {"ab2": AdamsBashforth2, "implicit": BackwardEuler}
 
 
 def make_integrator(name, model, state, **options):

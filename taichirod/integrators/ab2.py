@@ -46,6 +46,9 @@ class AdamsBashforth2:
                     else:                          # prescribed: the clamp (or the feeder)
                         x[r, i][1] += dt * clamp_v
 
+    def publish_forces(self) -> None:
+        """The observers' forces are the explicit rule's at the current state (forces.Probe)."""
+
     def advance(self, n_steps: int, dt: float, clamp_v: float) -> None:
         """Take n_steps of size dt while the prescribed beads (i >= state.n_free) move
         along y at clamp_v (negative: down)."""

@@ -1,0 +1,329 @@
+"""Adaptive backward Euler for gamma dr/dt = F(r) (SM Eq. 1), not bound by the explicit step.
+
+gamma (r_{n+1} - r_n) / dt = F(r_{n+1}), solved by Newton on the banded Jacobian:
+stretch and bend enter it by coloured finite differences (a bead's force depends on beads
+i-2..i+2, so beads five apart are perturbed together), the LJ wall analytically; excluded
+volume is lagged inside Newton. Friction (SM Eq. 9) is an active set at the new state: a
+stuck bead keeps its in-plane position while |T~| <= mu N, a slipping one feels
+-mu_k N T~/|T~| while |T~| > mu N; the step is re-solved until the set is consistent. Where
+neither holds (stuck, |T~| > mu N; slipping, |T~| <= mu N: the explicit rule chatters), the
+bead slides on the threshold, |T~| = mu N, the limit of that chatter (a Filippov sliding mode).
+Step size: the local error e = |r_{n+1} - r_n - dt v_n| / 2 (v_n the last step's velocity)
+is held below tol L, and dt <= dt_cap keeps the buckling modes growing, not damped.
+"""
+import math
+
+import taichi as ti
+
+from ..forces import build_forces
+from ..forces.substrate import lj_normal, lj_stiffness
+from ..observers.base import FREE, SLIP, STICK
+
+THRESHOLD = 3    # sliding with |T~| = mu N (reported as SLIP)
+QUANTUM = 1e-5   # the time unit in which the simulation loop hands out durations [2 b0 / u]
+
+
+class StallError(RuntimeError):
+    """The adaptive step collapsed; the message is one line for the user."""
+
+
+@ti.data_oriented
+class BackwardEuler:
+    name = "implicit"
+
+    def __init__(self, model, state, tol: float = 1e-6, dt_init: float | None = None,
+                 dt_cap: float | None = None, max_newton: int = 12):
+        if model.terms.v_th:
+            raise ValueError("substrate.v_th: the implicit integrator has no velocity threshold; use ab2")
+        self.model, self.state = model, state
+        R, N, D = model.R, model.N, model.dim
+        self.w = 3 * D - 1                                  # half bandwidth in DOFs
+        self.tangential = tuple(a for a in range(D) if a != 1)
+        vec = ti.types.vector(D, ti.f64)
+        self.A = ti.field(ti.f64, shape=(R, N * D, 2 * self.w + 1))   # banded Jacobian
+        self.b = ti.field(ti.f64, shape=(R, N * D))                    # -residual, then the update
+        self.xn = ti.field(vec, shape=(R, N))               # positions at the step's start
+        self.xs = ti.field(vec, shape=(R, N))               # the iterate, saved around perturbations
+        self.f_int = ti.field(vec, shape=(R, N))            # internal + gravity force at the iterate
+        self.f_loc = ti.field(vec, shape=(R, N))            # stretch + bend at the iterate
+        self.slip_dir = ti.field(vec, shape=(R, N))         # T~ / |T~| of a slipping bead
+        self.mode = ti.field(ti.i32, shape=(R, N))          # FREE / STICK / SLIP / THRESHOLD
+        self.visited = ti.field(ti.i32, shape=(R, N))       # bit mask of the modes tried this step
+        self.stalled = ti.field(ti.i32, shape=R)            # 1: the step size collapsed
+        self.h = ti.field(ti.f64, shape=R)                  # the next step size per rod
+        self.counts = ti.field(ti.i64, shape=(R, 3))        # accepted, rejected, Newton iterations
+        internal = [n for n in model.terms.names() if n != "substrate"]
+        self._internal, _ = build_forces(model, state, internal)
+        self._local, _ = build_forces(model, state, ["stretch", "bend"])
+        tau_b = (model.gamma / model.b0) * model.L**4 / model.EI   # bending time of the strip
+        self.tol = tol
+        self.dt_cap = tau_b / 400.0 if dt_cap is None else dt_cap
+        self.h.fill(self.dt_cap * 1e-3 if dt_init is None else dt_init)
+        self.max_newton = max_newton
+
+    def dt_max(self) -> float:
+        return math.inf                                     # no stability bound
+
+    def default_dt(self) -> float:
+        return QUANTUM
+
+    def stats(self) -> dict:
+        c = self.counts.to_numpy()
+        return {"accepted": c[:, 0].tolist(), "rejected": c[:, 1].tolist(), "newton": c[:, 2].tolist()}
+
+    # ------------------------------------------------------------------ kernels
+    @ti.func
+    def _save_internal(self, r):
+        self._internal(r)
+        for i in range(self.model.N):
+            self.f_int[r, i] = self.state.f[r, i]
+
+    @ti.func
+    def _assemble(self, r, dt):
+        """b = -G(x), A = dG/dx for G = gamma (x - x_n)/dt - F(x), with the active set."""
+        x, f, n_free, mode = ti.static(self.state.x, self.state.f, self.state.n_free, self.mode)
+        N, D, w, gamma = ti.static(self.model.N, self.model.dim, self.w, self.model.gamma)
+        eps, sig, y_c = ti.static(self.model.eps_LJ, self.model.sigma, self.model.y_c)
+        nf = n_free[r]
+        self._save_internal(r)
+        self._local(r)
+        for i in range(N):
+            self.f_loc[r, i] = f[r, i]
+            self.xs[r, i] = x[r, i]
+            for a in ti.static(range(D)):
+                k = i * D + a
+                for m in range(2 * w + 1):
+                    self.A[r, k, m] = 0.0
+                if i < nf:
+                    self.A[r, k, w] = gamma / dt
+                    self.b[r, k] = self.f_int[r, i][a] - gamma / dt * (x[r, i][a] - self.xn[r, i][a])
+                else:                                      # prescribed: no update
+                    self.A[r, k, w] = 1.0
+                    self.b[r, k] = 0.0
+        h_fd = 1e-7 * self.model.b0
+        for ca in range(5 * D):                            # coloured finite differences
+            c, a = ca // D, ca % D
+            n_c = (nf - c + 4) // 5                         # beads c, c+5, c+10, ... < nf
+            for q in range(n_c):
+                x[r, c + 5 * q][a] = self.xs[r, c + 5 * q][a] + h_fd
+            self._local(r)
+            for q in range(n_c):
+                i = c + 5 * q
+                x[r, i][a] = self.xs[r, i][a]
+                for j in range(ti.max(0, i - 2), ti.min(nf, i + 3)):
+                    for bb in ti.static(range(D)):
+                        self.A[r, j * D + bb, i * D + a - (j * D + bb) + w] -= \
+                            (f[r, j][bb] - self.f_loc[r, j][bb]) / h_fd
+        for i in range(nf):                                # the substrate and the active set
+            y = x[r, i][1]
+            if y < y_c:
+                ky = i * D + 1
+                n_i = lj_normal(y, eps, sig)
+                k_i = lj_stiffness(y, eps, sig)
+                self.b[r, ky] += n_i
+                self.A[r, ky, w] += k_i
+                for a in ti.static(self.tangential):
+                    k = i * D + a
+                    e_a = self.slip_dir[r, i][a]
+                    if mode[r, i] == STICK:                # keep the in-plane position
+                        for m in range(2 * w + 1):
+                            self.A[r, k, m] = 0.0
+                        self.A[r, k, w] = gamma / dt
+                        self.b[r, k] = -gamma / dt * (x[r, i][a] - self.xn[r, i][a])
+                    elif mode[r, i] == SLIP:               # kinetic friction -mu_k N e
+                        self.b[r, k] -= self.state.mu_k[r] * n_i * e_a
+                        self.A[r, k, ky - k + w] -= self.state.mu_k[r] * k_i * e_a
+                    elif mode[r, i] == THRESHOLD:          # T~_a = mu N e_a
+                        self.A[r, k, w] -= gamma / dt
+                        self.A[r, k, ky - k + w] -= self.state.mu[r] * k_i * e_a
+                        self.b[r, k] = self.f_int[r, i][a] - self.state.mu[r] * n_i * e_a
+
+    @ti.func
+    def _solve(self, r):
+        """Banded LU without pivoting, in place; b becomes the Newton update."""
+        n, w = ti.static(self.model.N * self.model.dim, self.w)
+        for k in range(n):
+            piv = self.A[r, k, w]
+            for i in range(k + 1, ti.min(k + w + 1, n)):
+                l = self.A[r, i, k - i + w] / piv
+                if l != 0.0:
+                    for j in range(k + 1, ti.min(k + w + 1, n)):
+                        self.A[r, i, j - i + w] -= l * self.A[r, k, j - k + w]
+                    self.b[r, i] -= l * self.b[r, k]
+        for kk in range(n):
+            k = n - 1 - kk
+            s = self.b[r, k]
+            for j in range(k + 1, ti.min(k + w + 1, n)):
+                s -= self.A[r, k, j - k + w] * self.b[r, j]
+            self.b[r, k] = s / self.A[r, k, w]
+
+    @ti.func
+    def _newton(self, r, dt) -> ti.i32:
+        x, n_free = ti.static(self.state.x, self.state.n_free)
+        D, b0, sig = ti.static(self.model.dim, self.model.b0, self.model.sigma)
+        converged = 0
+        it = 0
+        while it < self.max_newton and converged == 0:
+            self._assemble(r, dt)
+            self._solve(r)
+            step = 0.0
+            sane = 1
+            for i in range(n_free[r]):
+                for a in ti.static(range(D)):
+                    d = self.b[r, i * D + a]
+                    x[r, i][a] += d
+                    step = ti.max(step, ti.abs(d))
+                if not (x[r, i][1] > 0.2 * sig):           # into the wall, or NaN
+                    sane = 0
+            it += 1
+            if sane == 0:
+                it = self.max_newton                       # give up: the step is rejected
+            elif step <= 1e-10 * b0:
+                converged = 1
+        self.counts[r, 2] += it
+        return converged
+
+    @ti.func
+    def _update_set(self, r, dt) -> ti.i32:
+        """Check the friction modes at the new positions and switch the violated ones;
+        returns how many changed (0: the solution is consistent)."""
+        x, mode, n_free = ti.static(self.state.x, self.mode, self.state.n_free)
+        eps, sig, y_c, gamma = ti.static(self.model.eps_LJ, self.model.sigma, self.model.y_c,
+                                          self.model.gamma)
+        self._save_internal(r)
+        changed = 0
+        for i in range(n_free[r]):
+            t = self.f_int[r, i]
+            t[1] = 0.0                                     # T~
+            t_mag = t.norm()
+            y = x[r, i][1]
+            old = mode[r, i]
+            new = FREE
+            if y < y_c:
+                mu_n = self.state.mu[r] * lj_normal(y, eps, sig)
+                new = old
+                if old == FREE:
+                    new = STICK
+                    if t_mag > mu_n:
+                        new = SLIP
+                elif old == STICK and t_mag > mu_n:
+                    new = SLIP
+                elif old == SLIP and t_mag <= mu_n:
+                    new = STICK
+                elif old == THRESHOLD:
+                    v = (x[r, i] - self.xn[r, i]) / dt
+                    v[1] = 0.0
+                    fr = gamma * v - t                     # the friction force it needed
+                    if v.dot(self.slip_dir[r, i]) < 0.0:
+                        new = STICK                        # it would move backwards
+                    elif fr.norm() < self.state.mu_k[r] * lj_normal(y, eps, sig):
+                        new = SLIP                         # kinetic friction is enough
+                if new == SLIP or new == THRESHOLD:
+                    if new != old:
+                        self.slip_dir[r, i] = t / ti.max(t_mag, 1e-300)
+                if (new == STICK or new == SLIP) and new != old and (self.visited[r, i] >> new) & 1:
+                    new = THRESHOLD                        # it cycles: slide on mu N
+            if new != old:
+                changed += 1
+                mode[r, i] = new
+                self.visited[r, i] |= 1 << new
+        return changed
+
+    @ti.func
+    def _publish(self, r):
+        """The forces this integrator applies at the current state, for the observers:
+        f_s = (T, N) by the active set (THRESHOLD: T = gamma v - T~, reported as SLIP)."""
+        x, v, f, n_free, mode = ti.static(self.state.x, self.state.v, self.state.f,
+                                          self.state.n_free, self.mode)
+        eps, sig, y_c, gamma = ti.static(self.model.eps_LJ, self.model.sigma, self.model.y_c,
+                                          self.model.gamma)
+        self._save_internal(r)
+        for i in range(self.model.N):
+            fs = ti.Vector.zero(ti.f64, self.model.dim)
+            m = mode[r, i]
+            y = x[r, i][1]
+            if i < n_free[r] and y < y_c:
+                t = self.f_int[r, i]
+                t[1] = 0.0
+                n_i = lj_normal(y, eps, sig)
+                if m == STICK:
+                    fs = -t
+                elif m == SLIP:
+                    fs = -self.state.mu_k[r] * n_i * self.slip_dir[r, i]
+                elif m == THRESHOLD:
+                    fs = gamma * v[r, i] - t
+                fs[1] = n_i
+            else:
+                m = FREE
+            self.state.f_s[r, i] = fs
+            f[r, i] = self.f_int[r, i] + fs
+            self.state.friction[r, i] = SLIP if m == THRESHOLD else m
+
+    @ti.kernel
+    def _publish_all(self):
+        for r in range(self.state.x.shape[0]):
+            self._publish(r)
+
+    def publish_forces(self) -> None:
+        """Overwrite state.f, f_s and friction with the forces of the active set."""
+        self._publish_all()
+
+    @ti.kernel
+    def _advance(self, duration: ti.f64, clamp_v: ti.f64):
+        x, v, n_free = ti.static(self.state.x, self.state.v, self.state.n_free)
+        N, D, L = ti.static(self.model.N, self.model.dim, self.model.L)
+        tol, cap = self.tol * L, self.dt_cap
+        for r in range(x.shape[0]):
+            t = 0.0
+            while t < duration * (1.0 - 1e-12):
+                dt = ti.min(self.h[r], duration - t)
+                for i in range(N):
+                    self.xn[r, i] = x[r, i]
+                    self.visited[r, i] = 1 << self.mode[r, i]
+                    if i >= n_free[r]:
+                        x[r, i][1] += dt * clamp_v
+                ok = 0
+                passes = 0
+                while passes < 8 and ok == 0:
+                    if self._newton(r, dt) == 0:
+                        passes = 8
+                    elif self._update_set(r, dt) == 0:
+                        ok = 1
+                    passes += 1
+                err = 0.0
+                for i in range(n_free[r]):
+                    err = ti.max(err, 0.5 * (x[r, i] - self.xn[r, i] - dt * v[r, i]).norm())
+                if dt < 1e-12 * cap:                       # the step size collapsed
+                    self.stalled[r] = 1
+                    t = duration
+                elif ok == 1 and err <= tol:
+                    t += dt
+                    for i in range(n_free[r]):
+                        v[r, i] = (x[r, i] - self.xn[r, i]) / dt
+                    grow = 4.0
+                    if err > 0.0:
+                        grow = ti.min(4.0, 0.9 * ti.sqrt(tol / err))
+                    self.h[r] = ti.min(cap, ti.max(self.h[r], dt) * ti.max(grow, 0.2))
+                    self.counts[r, 0] += 1
+                else:
+                    for i in range(N):
+                        x[r, i] = self.xn[r, i]
+                    shrink = 0.25
+                    if ok == 1:
+                        shrink = ti.max(0.2, 0.9 * ti.sqrt(tol / err))
+                    self.h[r] = dt * shrink
+                    self.counts[r, 1] += 1
+
+    def advance(self, n_steps: int, dt: float, clamp_v: float) -> None:
+        """Advance the simulated time n_steps * dt (dt: the loop's time quantum) adaptively."""
+        st = self.state
+        before = int(self.counts.to_numpy()[:, 0].max()) if n_steps > 0 else 0
+        self._advance(n_steps * dt, clamp_v)
+        if self.stalled.to_numpy().any():
+            raise StallError(f"the implicit integrator stalled near t = {st.t:.6g}: its step "
+                             f"size collapsed (try a larger integrator.tol)")
+        if n_steps > 0:
+            st.history = True
+            st.t += n_steps * dt
+            st.steps += int(self.counts.to_numpy()[:, 0].max()) - before
+            st.clamp_drop -= clamp_v * dt * n_steps
