@@ -1,5 +1,6 @@
 """Clamp schedules of the SM ("Detailed procedure to generate the phase diagram",
-"Protocol for cycle processes"): segments of constant clamp velocity.
+"Protocol for cycle processes"): segments of constant clamp velocity, and the feed of a
+coiling string through a clamp fixed at a height H.
 
 The quasi-static push moves the clamp down by d_eps L in t_push = L d_eps / u, then
 waits t_wait = wait_factor t_push (the SM uses 2) and records; the pull does the same
@@ -9,6 +10,10 @@ back in t_push and waits t_push.
 from __future__ import annotations
 
 from dataclasses import dataclass
+
+import numpy as np
+
+from .model import Model
 
 
 @dataclass(frozen=True)
@@ -64,3 +69,58 @@ def make_protocol(kind: str, L: float, u: float, eps_max: float, d_eps: float,
             out.append(Segment(t, 0.0, "wait", True))
         return out
     raise ValueError(f"protocol.kind: unknown protocol {kind!r} (push | pull | cycle)")
+
+
+@dataclass(frozen=True, eq=False)
+class Feed:
+    """A string fed at speed u through a clamp fixed at height H, the coiling protocol.
+
+    The beads i >= n_free are prescribed: on the vertical line x = z = 0, moving down at
+    clamp_v = -u. The simulation frees the lowest of them (n_free += 1) once it has passed
+    below H, so the clamp stays at H (its lowest bead lies in [H, H + b0)) and the length
+    below it grows at u: fed_length(t) = fed_length_0 + u t. The last two beads (the clamp
+    pair) are never freed, so a string of N beads can be fed up to (N - 2) b0 = Model.L.
+    """
+
+    segments: tuple          # the schedule: recorded feed segments, then an optional wait
+    height: float            # H, the clamp point [2 b0]
+    positions: np.ndarray    # [R, N, D] the string at t = 0
+    n_free: int              # beads hanging below H at t = 0
+    fed_length_0: float      # length below H at t = 0, tip to H [2 b0]
+
+
+def make_feed(model: Model, height: float, fed_length: float, n_hang: int = 3,
+              samples: int = 100, wait: float = 0.0) -> Feed:
+    """Feed the string of ``model`` through a clamp at ``height`` up to ``fed_length``.
+
+    At t = 0 beads 0..n_hang-1 hang straight below H (the tip, bead 0, at
+    H - (n_hang - 1/2) b0), with the model's horizontal noise on beads 1..n_hang-1 (x,
+    and z in 3D), and the rest are stacked on the vertical line above, bead n_hang at
+    H + b0/2. The feed is recorded ``samples`` times, then waits ``wait`` [2 b0 / u]
+    (recorded) with the clamp at rest. height, fed_length [2 b0].
+
+    Gravity: Model.mg = rho g b0 with rho g = EI (L/L_g)^3 / L^3 and L = (N - 2) b0, the
+    longest length that can be fed; for a target L_g, give the model L_over_Lg = L / L_g.
+    """
+    b0, u = model.b0, model.u
+    fed_0 = (n_hang - 0.5) * b0
+    if not 2 <= n_hang <= model.N - 2:
+        raise ValueError(f"protocol.n_hang: must be in [2, N - 2 = {model.N - 2}], got {n_hang}")
+    if height - fed_0 < model.y_c:
+        raise ValueError(f"protocol.height: must be >= {fed_0 + model.y_c:.4g} so that the "
+                         f"hanging tip starts above the substrate, got {height:g}")
+    if not fed_0 < fed_length <= model.L + 1e-12 * model.L:
+        raise ValueError(f"protocol.fed_length: must be in ({fed_0:.4g}, {model.L:.4g}], the "
+                         f"string's length (N - 2) b0, got {fed_length:g}")
+    rng = np.random.default_rng(model.seed)
+    x = np.zeros((model.N, model.dim))
+    x[:, 1] = height + b0 * (np.arange(model.N) - n_hang + 0.5)
+    for a in [0] if model.dim == 2 else [0, 2]:
+        x[1:n_hang, a] = rng.uniform(0.0, model.delta_x, n_hang - 1)
+    t_feed = (fed_length - fed_0) / u
+    segments = [Segment(t_feed / samples, -u, "feed", True) for _ in range(samples)]
+    if wait > 0:
+        segments.append(Segment(wait, 0.0, "wait", True))
+    return Feed(segments=tuple(segments), height=float(height),
+                positions=np.broadcast_to(x, (model.R, model.N, model.dim)).copy(),
+                n_free=n_hang, fed_length_0=fed_0)

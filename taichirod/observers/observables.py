@@ -2,6 +2,8 @@
 
 Fx, Fy: total tangential and normal force of the substrate on the rod [gamma u]
 (summed T_j and N_j, SM Eq. 9); fx, fy = F L^2 / EI; x_end: the tip's x [2 b0].
+More columns come from ``extra`` providers, e.g. the coiling observables
+``(coiling.COLUMNS, coiling.coiling_rows)`` (observers/coiling.py).
 """
 from __future__ import annotations
 
@@ -34,21 +36,29 @@ def rows(snap: Snapshot, model) -> list[dict]:
 
 
 class ObservablesCSV(Observer):
-    def __init__(self, path: Path):
+    def __init__(self, path: Path, extra=()):
+        """extra: (columns, rows) pairs, rows(snap, model) -> one dict of those columns per rod,
+        appended to the COLUMNS of every row."""
         self.path = Path(path)
+        self.extra = list(extra)
         self._file = None
 
     def begin(self, sim) -> None:
         self.model = sim.model
         self._file = open(self.path, "w", newline="")
-        self._writer = csv.DictWriter(self._file, fieldnames=COLUMNS)
+        columns = COLUMNS + [c for more, _ in self.extra for c in more]
+        self._writer = csv.DictWriter(self._file, fieldnames=columns)
         self._writer.writeheader()
         self._file.flush()
 
     def sample(self, snap: Snapshot) -> None:
         if not snap.record:
             return
-        for row in rows(snap, self.model):
+        table = rows(snap, self.model)
+        for _, more in self.extra:
+            for row, added in zip(table, more(snap, self.model)):
+                row.update(added)
+        for row in table:
             self._writer.writerow({k: (f"{v:.10g}" if isinstance(v, float) else v) for k, v in row.items()})
         self._file.flush()
 

@@ -1,0 +1,144 @@
+"""A Verlet list of the bead pairs |i - j| >= 2 closer than 2 sigma + skin, built from a cell list.
+
+Each rod's beads are binned into cubic cells of side 2 sigma + skin, hashed into
+2^k >= 2N buckets (the domain is unbounded, the grid is sparse); a pair within the
+cut-off then lies in neighbouring cells, so a build visits the 3^D cells around each
+bead: O(N). The list stays exact while no bead has moved more than skin / 2 since the
+build (two beads then approach by at most skin), so each step only checks that
+(O(N)) and rebuilds when it fails. Everything runs serially inside one rod (the
+integrators' per-rod loop): fields are indexed by the rod r.
+
+Why a Verlet list rather than rebinning every step: with dt ~ 1e-7 a bead moves
+~1e-7 [2 b0] per step, so a skin of 0.2 sigma lasts ~1e5 steps; a step then costs
+the O(N) displacement check plus one evaluation per listed pair, instead of a walk
+over 3^D cells per bead.
+"""
+import weakref
+
+import numpy as np
+import taichi as ti
+
+SKIN = 0.2
+"""The Verlet skin in units of sigma."""
+
+PAIRS_PER_BEAD = 16
+"""Capacity of the list per bead (pairs counted once). A dense random packing has
+about 4 pairs per bead within 2.2 sigma; more than 16 means the beads overlap far
+beyond any physical pile (a diverged run), and is reported by :func:`check_overflow`."""
+
+_PRIMES = (73856093, 19349663, 83492791)
+
+_shared = weakref.WeakKeyDictionary()
+
+
+@ti.data_oriented
+class NeighbourList:
+    """The pair list of one State, shared by every force build on it."""
+
+    @classmethod
+    def of(cls, state) -> "NeighbourList":
+        """The list of ``state`` (made on first use)."""
+        if state not in _shared:
+            _shared[state] = cls(state)
+        return _shared[state]
+
+    def __init__(self, state):
+        model = state.model
+        R, N, D = model.R, model.N, model.dim
+        self.state = state
+        self.N, self.D = N, D
+        self.cutoff = (2.0 + SKIN) * model.sigma        # also the cell side
+        self.half_skin = 0.5 * SKIN * model.sigma
+        self.n_buckets = 1 << max(4, int(np.ceil(np.log2(2 * N))))
+        self.capacity = PAIRS_PER_BEAD * N
+        ivec = ti.types.vector(D, ti.i32)
+        self.cell = ti.field(ivec, shape=(R, N))                  # cell of each bead at the build
+        self.head = ti.field(ti.i32, shape=(R, self.n_buckets))   # first bead of each bucket
+        self.next = ti.field(ti.i32, shape=(R, N))                # next bead in the same bucket
+        self.x_ref = ti.field(ti.types.vector(D, ti.f64), shape=(R, N))  # positions at the build
+        self.x_ref.fill(1e150)                                    # forces a first build
+        self.pair_i = ti.field(ti.i32, shape=(R, self.capacity))
+        self.pair_j = ti.field(ti.i32, shape=(R, self.capacity))
+        self.n_pairs = ti.field(ti.i32, shape=R)
+        self.overflow = ti.field(ti.i32, shape=R)                 # pairs that did not fit
+        self.builds = ti.field(ti.i32, shape=R)                   # number of builds (diagnostics)
+        self.update = self._make_update()
+
+    def _make_update(self):
+        x, cell, head, nxt, x_ref = self.state.x, self.cell, self.head, self.next, self.x_ref
+        pair_i, pair_j, n_pairs, overflow, builds = (self.pair_i, self.pair_j, self.n_pairs,
+                                                     self.overflow, self.builds)
+        N, D, cap, mask = self.N, self.D, self.capacity, self.n_buckets - 1
+        side, cut2, hs2 = self.cutoff, self.cutoff**2, self.half_skin**2
+        offsets = [tuple(o) for o in np.ndindex(*([3] * D))]      # the 3^D stencil, shifted by -1
+
+        @ti.func
+        def bucket(c):
+            h = ti.cast(0, ti.i64)
+            for a in ti.static(range(D)):
+                h ^= ti.cast(c[a], ti.i64) * _PRIMES[a]
+            return ti.cast(h & mask, ti.i32)
+
+        @ti.func
+        def build(r):
+            for i in range(N):
+                c = ti.cast(ti.floor(x[r, i] / side), ti.i32)
+                cell[r, i] = c
+                head[r, bucket(c)] = -1
+                x_ref[r, i] = x[r, i]
+            for i in range(N):
+                h = bucket(cell[r, i])
+                nxt[r, i] = head[r, h]
+                head[r, h] = i
+            n = 0
+            for i in range(N):
+                for k in ti.static(range(len(offsets))):
+                    c = cell[r, i] + ti.Vector(offsets[k], ti.i32) - 1
+                    j = head[r, bucket(c)]
+                    while j >= 0:
+                        if j > i + 1 and (cell[r, j] == c).all():
+                            if (x[r, i] - x[r, j]).norm_sqr() < cut2:
+                                if n < cap:
+                                    pair_i[r, n] = i
+                                    pair_j[r, n] = j
+                                n += 1
+                        j = nxt[r, j]
+            n_pairs[r] = ti.min(n, cap)
+            overflow[r] = ti.max(overflow[r], n - cap)
+            builds[r] += 1
+
+        @ti.func
+        def update(r):
+            """Rebuild the list of rod r if a bead moved more than skin / 2 since the last build."""
+            stale = False
+            for i in range(N):
+                if (x[r, i] - x_ref[r, i]).norm_sqr() > hs2:
+                    stale = True
+                    break
+            if stale:
+                build(r)
+
+        return update
+
+    @ti.kernel
+    def _refresh(self):
+        for r in range(self.n_pairs.shape[0]):
+            self.update(r)
+
+    def pairs(self, r: int = 0) -> set:
+        """The listed pairs (i, j), i < j - 1, of rod r at the current positions (tests)."""
+        self._refresh()
+        n = int(self.n_pairs.to_numpy()[r])
+        pi, pj = self.pair_i.to_numpy()[r, :n], self.pair_j.to_numpy()[r, :n]
+        return set(zip(pi.tolist(), pj.tolist()))
+
+
+
+def check_overflow(state) -> str:
+    """'' while the list of ``state`` (if it has one) held every pair, else why not."""
+    nl = _shared.get(state)
+    lost = 0 if nl is None else int(nl.overflow.to_numpy().max())
+    if lost == 0:
+        return ""
+    return (f"self-contact: {lost} bead pairs beyond the list's {PAIRS_PER_BEAD} per bead; the "
+            f"beads overlap far beyond a physical pile (is k_ex too soft, or dt too large?)")
