@@ -1,0 +1,80 @@
+"""The implicit integrator against the paper's Adams-Bashforth reference (SM Eq. 1 with the
+friction rule of SM Eq. 9): the same P / PS / CS states, forces within 1%, the tip within
+1% of L, on pushes that cross the P -> CS slip (mu = 0.2) and P -> PS (mu = 0.6); a batch
+equals its single runs; a tighter tolerance gives a smaller error."""
+import numpy as np
+import pytest
+
+from taichirod.model import paper_model
+from taichirod.observers.observables import rows
+from taichirod.protocols import make_protocol
+from taichirod.simulation import Simulation
+
+
+class Rows:
+    """Collects the observables rows of every record."""
+
+    def begin(self, sim):
+        self.model, self.rows = sim.model, []
+
+    def sample(self, snap):
+        if snap.record:
+            self.rows += rows(snap, self.model)
+
+    def close(self):
+        pass
+
+
+def push(integrator, mu, eps_start, eps_max, settle=0.02, **kw):
+    """The SM's push in steps of 0.05 from a buckled start held at eps_start (then a settle
+    with the tip held, waits of 0.25 t_push: the strip relaxes in ~0.03), N = 30, no self-contact."""
+    model = paper_model(mu=mu, self_contact=False, initial="buckled", eps_start=eps_start)
+    segs = make_protocol("push", model.L, 1.0, eps_max, 0.05, 0.25, eps_start, settle=settle)
+    obs = Rows()
+    dt = 2e-7 if integrator == "ab2" else None          # AB2 just under its bound (2.1e-7)
+    sim = Simulation(model, segs, integrator=integrator, dt=dt, observers=[obs], **kw)
+    sim.run()
+    return obs.rows, model
+
+
+@pytest.mark.parametrize("mu, eps_start, eps_max, settle, final",
+                         [(0.2, 0.15, 0.25, 0.02, "CS"), (0.6, 0.25, 0.35, 0.02, "PS")])
+def test_implicit_reproduces_adams_bashforth(mu, eps_start, eps_max, settle, final):
+    ref, model = push("ab2", (mu,), eps_start, eps_max, settle)
+    fast, _ = push("implicit", (mu,), eps_start, eps_max, settle, integrator_options={"tol": 1e-5})
+    assert [r["state"] for r in ref][0] == "P" and ref[-1]["state"] == final    # it crosses
+    assert [r["state"] for r in fast] == [r["state"] for r in ref]
+    for a, b in zip(fast, ref):
+        scale = max(abs(b["Fy"]), 1e-9)
+        assert abs(a["Fx"] - b["Fx"]) <= 0.01 * scale           # forces within 1% (of F_y)
+        assert a["Fy"] == pytest.approx(b["Fy"], rel=0.01)
+        assert abs(a["x_end"] - b["x_end"]) <= 0.01 * model.L  # the tip within 1% of L
+
+
+@pytest.mark.parametrize("integrator", ["ab2", "implicit"])
+def test_batch_equals_single_runs(integrator):
+    mus = (0.15, 0.3, 0.9)
+    kw = {} if integrator == "ab2" else {"integrator_options": {"tol": 1e-5}}
+    eps = (0.2, 0.25) if integrator == "implicit" else (0.2, 0.2)
+    batch, _ = push(integrator, mus, *eps, **kw)
+    for r, mu in enumerate(mus):
+        single, _ = push(integrator, (mu,), *eps, **kw)
+        mine = [row for row in batch if row["rod"] == r]
+        assert [row["state"] for row in mine] == [row["state"] for row in single]
+        for a, b in zip(mine, single):
+            for col in ("Fx", "Fy", "x_end", "y_end", "energy"):
+                assert a[col] == pytest.approx(b[col], rel=1e-12, abs=1e-12)
+
+
+def test_tighter_tolerance_gives_smaller_error():
+    # A transient, not an equilibrium: the clamp pushed at u for 0.05 from a buckled start;
+    # the reference is AB2 at dt = 1e-7 (its own error is O(dt^2), far below these).
+    def tip_path(integrator, **kw):
+        model = paper_model(mu=(1.0,), self_contact=False, initial="buckled", eps_start=0.1)
+        from taichirod.protocols import Segment
+        sim = Simulation(model, [Segment(0.05, -1.0, "push", True)], integrator=integrator, **kw)
+        return sim.run().x[0]
+    ref = tip_path("ab2", dt=1e-7)
+    errors = [np.abs(tip_path("implicit", integrator_options={"tol": tol}) - ref).max()
+              for tol in (1e-3, 1e-5)]
+    assert errors[1] < 0.5 * errors[0]
