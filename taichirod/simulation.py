@@ -7,6 +7,7 @@ import numpy as np
 import taichi as ti
 
 from .classify import classify
+from .errors import SimulationError
 from .forces import Probe
 from .forces.cell_list import check_overflow
 from .integrators import make_integrator
@@ -15,10 +16,6 @@ from .observers.base import Snapshot
 from .progress import Progress
 from .protocols import Feed, Segment
 from .state import State
-
-
-class SimulationError(RuntimeError):
-    """The run cannot go on (it diverged); the message says why, in one line."""
 
 
 class Simulation:
@@ -56,8 +53,9 @@ class Simulation:
 
     @property
     def fed_length(self) -> float:
-        """Feed: the length of string below the clamp point H, fed_length_0 + u t [2 b0]."""
-        return self.feed.fed_length_0 + self.state.clamp_drop
+        """Feed: the length of string below the clamp point H, fed_length_0 + u t [2 b0];
+        NaN for the other protocols."""
+        return self.feed.fed_length_0 + self.state.clamp_drop if self.feed else float("nan")
 
     @property
     def n_steps(self) -> int:

@@ -17,7 +17,8 @@ from taichirod.progress import Progress, clock
 from taichirod.protocols import make_protocol
 
 SHORT = ["--set", "protocol.eps_max=0.01", "--set", "protocol.d_eps=0.01",
-         "--set", "protocol.wait_factor=0.1", "--set", "integrator.dt=2e-7"]
+         "--set", "protocol.wait_factor=0.1", "--set", "integrator.name=ab2",
+         "--set", "integrator.dt=2e-7"]                      # AB2: a known number of steps
 T_SHORT = 0.01 * 14 * 1.1                  # push L d_eps, wait 0.1 of it
 FIELDS = {"velocity", "force", "contact", "friction", "curvature"}
 
@@ -107,7 +108,8 @@ def test_batch_zips_the_sweep_and_writes_a_series_per_rod(tmp_path):
 def test_killed_run_leaves_a_readable_series_that_renders(tmp_path):
     out = tmp_path / "killed"
     proc = subprocess.Popen([sys.executable, "-m", "taichirod.cli", "run", "scenes/pinned.toml",
-                             "--out", str(out), "--set", "integrator.dt=2e-7",
+                             "--out", str(out), "--set", "integrator.name=ab2",
+                             "--set", "integrator.dt=2e-7",
                              "--set", "output.every=0.005"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     pvd, deadline = out / "series.pvd", time.monotonic() + 120
@@ -140,7 +142,7 @@ def test_info_prints_derived_numbers_without_running(tmp_path):
     (["run", "scenes/pinned.toml", "--set", "protocol.eps_max=1.3"],
      "pinned.toml: protocol.eps_max: must be in (0, 1), got 1.3"),
     (["run", "scenes/pinned.toml", "--set", "rod.colour=3"], "pinned.toml: rod.colour: unknown key"),
-    (["run", "scenes/pinned.toml", "--set", "integrator.dt=1e-5"],
+    (["run", "scenes/pinned.toml", "--set", "integrator.name=ab2", "--set", "integrator.dt=1e-5"],
      "pinned.toml: integrator.dt: must be <= 2.14e-07, the stability bound of ab2 for these "
      "stiffnesses, got 1e-05"),
     (["info", "scenes/pinned.toml", "--set", "rod.N=2"], "pinned.toml: rod.N: must be >= 3, got 2"),

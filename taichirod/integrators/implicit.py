@@ -1,13 +1,15 @@
 """Adaptive backward Euler for gamma dr/dt = F(r) (SM Eq. 1), not bound by the explicit step.
 
-gamma (r_{n+1} - r_n) / dt = F(r_{n+1}), solved by Newton on the banded Jacobian:
+gamma (r_{n+1} - r_n) / dt = F(r_{n+1}), solved by (modified) Newton on the banded Jacobian:
 stretch and bend enter it by coloured finite differences (a bead's force depends on beads
 i-2..i+2, so beads five apart are perturbed together), the LJ wall analytically; excluded
 volume is lagged inside Newton. Friction (SM Eq. 9) is an active set at the new state: a
 stuck bead keeps its in-plane position while |T~| <= mu N, a slipping one feels
 -mu_k N T~/|T~| while |T~| > mu N; the step is re-solved until the set is consistent. Where
 neither holds (stuck, |T~| > mu N; slipping, |T~| <= mu N: the explicit rule chatters), the
-bead slides on the threshold, |T~| = mu N, the limit of that chatter (a Filippov sliding mode).
+bead slides on the threshold, |T~| = mu N, the limit of that chatter (a Filippov sliding mode),
+for the rest of the step. A set still inconsistent after 8 passes is taken as it is once
+dt <= 1e-4 dt_cap (~1e-6, ten AB2 steps): the explicit rule chatters on that scale too.
 Step size: the local error e = |r_{n+1} - r_n - dt v_n| / 2 (v_n the last step's velocity)
 is held below tol L, and dt <= dt_cap keeps the buckling modes growing, not damped.
 """
@@ -15,23 +17,23 @@ import math
 
 import taichi as ti
 
+from ..errors import SimulationError
 from ..forces import build_forces
 from ..forces.substrate import lj_normal, lj_stiffness
 from ..observers.base import FREE, SLIP, STICK
 
 THRESHOLD = 3    # sliding with |T~| = mu N (reported as SLIP)
+CHATTER = 1e-2   # an inconsistent friction set is taken at dt <= CHATTER dt_cap
+NEWTON_TOL = 1e-8  # Newton stops when no bead moves more than this [b0]
+SET_TOL = 1e-9     # slack of the friction-set checks: relative on mu N, absolute on v [u]
 QUANTUM = 1e-5   # the time unit in which the simulation loop hands out durations [2 b0 / u]
-
-
-class StallError(RuntimeError):
-    """The adaptive step collapsed; the message is one line for the user."""
 
 
 @ti.data_oriented
 class BackwardEuler:
     name = "implicit"
 
-    def __init__(self, model, state, tol: float = 1e-6, dt_init: float | None = None,
+    def __init__(self, model, state, tol: float = 1e-5, dt_init: float | None = None,
                  dt_cap: float | None = None, max_newton: int = 12):
         if model.terms.v_th:
             raise ValueError("substrate.v_th: the implicit integrator has no velocity threshold; use ab2")
@@ -51,7 +53,7 @@ class BackwardEuler:
         self.visited = ti.field(ti.i32, shape=(R, N))       # bit mask of the modes tried this step
         self.stalled = ti.field(ti.i32, shape=R)            # 1: the step size collapsed
         self.h = ti.field(ti.f64, shape=R)                  # the next step size per rod
-        self.counts = ti.field(ti.i64, shape=(R, 3))        # accepted, rejected, Newton iterations
+        self.counts = ti.field(ti.i64, shape=(R, 4))        # accepted, rejected, Newton its, chatter
         internal = [n for n in model.terms.names() if n != "substrate"]
         self._internal, _ = build_forces(model, state, internal)
         self._local, _ = build_forces(model, state, ["stretch", "bend"])
@@ -69,7 +71,8 @@ class BackwardEuler:
 
     def stats(self) -> dict:
         c = self.counts.to_numpy()
-        return {"accepted": c[:, 0].tolist(), "rejected": c[:, 1].tolist(), "newton": c[:, 2].tolist()}
+        return {"accepted": c[:, 0].tolist(), "rejected": c[:, 1].tolist(),
+                "newton": c[:, 2].tolist(), "chatter": c[:, 3].tolist()}
 
     # ------------------------------------------------------------------ kernels
     @ti.func
@@ -79,13 +82,38 @@ class BackwardEuler:
             self.f_int[r, i] = self.state.f[r, i]
 
     @ti.func
-    def _assemble(self, r, dt):
-        """b = -G(x), A = dG/dx for G = gamma (x - x_n)/dt - F(x), with the active set."""
+    def _residual(self, r, dt):
+        """b = -G(x) for G = gamma (x - x_n)/dt - F(x), with the active set."""
+        x, n_free, mode = ti.static(self.state.x, self.state.n_free, self.mode)
+        N, D, gamma = ti.static(self.model.N, self.model.dim, self.model.gamma)
+        eps, sig, y_c = ti.static(self.model.eps_LJ, self.model.sigma, self.model.y_c)
+        self._save_internal(r)
+        for i in range(N):
+            for a in ti.static(range(D)):
+                self.b[r, i * D + a] = 0.0                 # prescribed: no update
+                if i < n_free[r]:
+                    self.b[r, i * D + a] = self.f_int[r, i][a] - gamma / dt * (x[r, i][a] - self.xn[r, i][a])
+            y = x[r, i][1]
+            if i < n_free[r] and y < y_c:                  # the substrate and the active set
+                n_i = lj_normal(y, eps, sig)
+                self.b[r, i * D + 1] += n_i
+                for a in ti.static(self.tangential):
+                    k = i * D + a
+                    e_a = self.slip_dir[r, i][a]
+                    if mode[r, i] == STICK:                # keep the in-plane position
+                        self.b[r, k] = -gamma / dt * (x[r, i][a] - self.xn[r, i][a])
+                    elif mode[r, i] == SLIP:               # kinetic friction -mu_k N e
+                        self.b[r, k] -= self.state.mu_k[r] * n_i * e_a
+                    elif mode[r, i] == THRESHOLD:          # T~_a = mu N e_a
+                        self.b[r, k] = self.f_int[r, i][a] - self.state.mu[r] * n_i * e_a
+
+    @ti.func
+    def _jacobian(self, r, dt):
+        """A = dG/dx (banded, the active set's rows), then its LU factors in place."""
         x, f, n_free, mode = ti.static(self.state.x, self.state.f, self.state.n_free, self.mode)
         N, D, w, gamma = ti.static(self.model.N, self.model.dim, self.w, self.model.gamma)
         eps, sig, y_c = ti.static(self.model.eps_LJ, self.model.sigma, self.model.y_c)
         nf = n_free[r]
-        self._save_internal(r)
         self._local(r)
         for i in range(N):
             self.f_loc[r, i] = f[r, i]
@@ -94,12 +122,7 @@ class BackwardEuler:
                 k = i * D + a
                 for m in range(2 * w + 1):
                     self.A[r, k, m] = 0.0
-                if i < nf:
-                    self.A[r, k, w] = gamma / dt
-                    self.b[r, k] = self.f_int[r, i][a] - gamma / dt * (x[r, i][a] - self.xn[r, i][a])
-                else:                                      # prescribed: no update
-                    self.A[r, k, w] = 1.0
-                    self.b[r, k] = 0.0
+                self.A[r, k, w] = gamma / dt if i < nf else 1.0
         h_fd = 1e-7 * self.model.b0
         for ca in range(5 * D):                            # coloured finite differences
             c, a = ca // D, ca % D
@@ -114,42 +137,46 @@ class BackwardEuler:
                     for bb in ti.static(range(D)):
                         self.A[r, j * D + bb, i * D + a - (j * D + bb) + w] -= \
                             (f[r, j][bb] - self.f_loc[r, j][bb]) / h_fd
-        for i in range(nf):                                # the substrate and the active set
+        for i in range(nf):
             y = x[r, i][1]
             if y < y_c:
                 ky = i * D + 1
-                n_i = lj_normal(y, eps, sig)
                 k_i = lj_stiffness(y, eps, sig)
-                self.b[r, ky] += n_i
                 self.A[r, ky, w] += k_i
                 for a in ti.static(self.tangential):
                     k = i * D + a
                     e_a = self.slip_dir[r, i][a]
-                    if mode[r, i] == STICK:                # keep the in-plane position
+                    if mode[r, i] == STICK:
                         for m in range(2 * w + 1):
                             self.A[r, k, m] = 0.0
                         self.A[r, k, w] = gamma / dt
-                        self.b[r, k] = -gamma / dt * (x[r, i][a] - self.xn[r, i][a])
-                    elif mode[r, i] == SLIP:               # kinetic friction -mu_k N e
-                        self.b[r, k] -= self.state.mu_k[r] * n_i * e_a
+                    elif mode[r, i] == SLIP:
                         self.A[r, k, ky - k + w] -= self.state.mu_k[r] * k_i * e_a
-                    elif mode[r, i] == THRESHOLD:          # T~_a = mu N e_a
+                    elif mode[r, i] == THRESHOLD:
                         self.A[r, k, w] -= gamma / dt
                         self.A[r, k, ky - k + w] -= self.state.mu[r] * k_i * e_a
-                        self.b[r, k] = self.f_int[r, i][a] - self.state.mu[r] * n_i * e_a
+        self._factor(r)
 
     @ti.func
-    def _solve(self, r):
-        """Banded LU without pivoting, in place; b becomes the Newton update."""
+    def _factor(self, r):
+        """Banded LU without pivoting, in place (the multipliers below the diagonal)."""
         n, w = ti.static(self.model.N * self.model.dim, self.w)
         for k in range(n):
             piv = self.A[r, k, w]
             for i in range(k + 1, ti.min(k + w + 1, n)):
                 l = self.A[r, i, k - i + w] / piv
+                self.A[r, i, k - i + w] = l
                 if l != 0.0:
                     for j in range(k + 1, ti.min(k + w + 1, n)):
                         self.A[r, i, j - i + w] -= l * self.A[r, k, j - k + w]
-                    self.b[r, i] -= l * self.b[r, k]
+
+    @ti.func
+    def _solve(self, r):
+        """b <- A^-1 b with the LU factors of _factor."""
+        n, w = ti.static(self.model.N * self.model.dim, self.w)
+        for k in range(n):
+            for i in range(k + 1, ti.min(k + w + 1, n)):
+                self.b[r, i] -= self.A[r, i, k - i + w] * self.b[r, k]
         for kk in range(n):
             k = n - 1 - kk
             s = self.b[r, k]
@@ -164,7 +191,9 @@ class BackwardEuler:
         converged = 0
         it = 0
         while it < self.max_newton and converged == 0:
-            self._assemble(r, dt)
+            if it % 4 == 0:                                # modified Newton: refresh every 4
+                self._jacobian(r, dt)
+            self._residual(r, dt)
             self._solve(r)
             step = 0.0
             sane = 1
@@ -178,7 +207,7 @@ class BackwardEuler:
             it += 1
             if sane == 0:
                 it = self.max_newton                       # give up: the step is rejected
-            elif step <= 1e-10 * b0:
+            elif step <= NEWTON_TOL * b0:
                 converged = 1
         self.counts[r, 2] += it
         return converged
@@ -199,22 +228,25 @@ class BackwardEuler:
             y = x[r, i][1]
             old = mode[r, i]
             new = FREE
-            if y < y_c:
+            if y < y_c and old == THRESHOLD and (self.visited[r, i] >> 8) & 1:
+                new = THRESHOLD                            # entered this step: it stays
+            elif y < y_c:
                 mu_n = self.state.mu[r] * lj_normal(y, eps, sig)
+                slack = SET_TOL * mu_n                     # no flips on round-off at mu N
                 new = old
                 if old == FREE:
                     new = STICK
                     if t_mag > mu_n:
                         new = SLIP
-                elif old == STICK and t_mag > mu_n:
+                elif old == STICK and t_mag > mu_n + slack:
                     new = SLIP
-                elif old == SLIP and t_mag <= mu_n:
+                elif old == SLIP and t_mag <= mu_n - slack:
                     new = STICK
                 elif old == THRESHOLD:
                     v = (x[r, i] - self.xn[r, i]) / dt
                     v[1] = 0.0
                     fr = gamma * v - t                     # the friction force it needed
-                    if v.dot(self.slip_dir[r, i]) < 0.0:
+                    if v.dot(self.slip_dir[r, i]) < -SET_TOL:
                         new = STICK                        # it would move backwards
                     elif fr.norm() < self.state.mu_k[r] * lj_normal(y, eps, sig):
                         new = SLIP                         # kinetic friction is enough
@@ -223,6 +255,8 @@ class BackwardEuler:
                         self.slip_dir[r, i] = t / ti.max(t_mag, 1e-300)
                 if (new == STICK or new == SLIP) and new != old and (self.visited[r, i] >> new) & 1:
                     new = THRESHOLD                        # it cycles: slide on mu N
+                    self.visited[r, i] |= 1 << 8
+                    self.slip_dir[r, i] = t / ti.max(t_mag, 1e-300)
             if new != old:
                 changed += 1
                 mode[r, i] = new
@@ -282,13 +316,17 @@ class BackwardEuler:
                     self.visited[r, i] = 1 << self.mode[r, i]
                     if i >= n_free[r]:
                         x[r, i][1] += dt * clamp_v
-                ok = 0
+                    else:
+                        x[r, i] += dt * v[r, i]             # predictor: the last velocity
+                ok = 0                                     # 1 consistent, 2 chatter, 0 failed
                 passes = 0
                 while passes < 8 and ok == 0:
                     if self._newton(r, dt) == 0:
                         passes = 8
                     elif self._update_set(r, dt) == 0:
                         ok = 1
+                    elif passes == 7 and dt <= CHATTER * cap and self._newton(r, dt) == 1:
+                        ok = 2                             # solved with the last set
                     passes += 1
                 err = 0.0
                 for i in range(n_free[r]):
@@ -296,7 +334,7 @@ class BackwardEuler:
                 if dt < 1e-12 * cap:                       # the step size collapsed
                     self.stalled[r] = 1
                     t = duration
-                elif ok == 1 and err <= tol:
+                elif ok >= 1 and err <= tol:
                     t += dt
                     for i in range(n_free[r]):
                         v[r, i] = (x[r, i] - self.xn[r, i]) / dt
@@ -305,11 +343,13 @@ class BackwardEuler:
                         grow = ti.min(4.0, 0.9 * ti.sqrt(tol / err))
                     self.h[r] = ti.min(cap, ti.max(self.h[r], dt) * ti.max(grow, 0.2))
                     self.counts[r, 0] += 1
+                    if ok == 2:
+                        self.counts[r, 3] += 1
                 else:
                     for i in range(N):
                         x[r, i] = self.xn[r, i]
                     shrink = 0.25
-                    if ok == 1:
+                    if ok >= 1:
                         shrink = ti.max(0.2, 0.9 * ti.sqrt(tol / err))
                     self.h[r] = dt * shrink
                     self.counts[r, 1] += 1
@@ -319,9 +359,11 @@ class BackwardEuler:
         st = self.state
         before = int(self.counts.to_numpy()[:, 0].max()) if n_steps > 0 else 0
         self._advance(n_steps * dt, clamp_v)
-        if self.stalled.to_numpy().any():
-            raise StallError(f"the implicit integrator stalled near t = {st.t:.6g}: its step "
-                             f"size collapsed (try a larger integrator.tol)")
+        stalled = self.stalled.to_numpy().nonzero()[0]
+        if len(stalled):
+            r = int(stalled[0])
+            raise SimulationError(f"the implicit integrator stalled near t = {st.t:.6g} on rod {r} "
+                                  f"(mu = {self.model.mu[r]:g}): its step size collapsed")
         if n_steps > 0:
             st.history = True
             st.t += n_steps * dt

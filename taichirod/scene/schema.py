@@ -104,12 +104,13 @@ class Protocol(Strict):
 
 class Integrator(Strict):
     name: Literal["ab2", "implicit"] = Field(
-        "ab2", description="ab2: the paper's Adams-Bashforth 2; implicit: adaptive implicit")
+        "implicit", description="implicit: adaptive backward Euler (the default: it reproduces "
+        "ab2 at a fraction of the cost); ab2: the paper's Adams-Bashforth 2")
     dt: Optional[float] = Field(None, gt=0, description="time step [2 b0 / u]; default: the "
                                 "paper's 1e-7, scaled with the stability bound (implicit: the "
                                 "time quantum of the loop, the step itself adapts)")
     chunk: int = Field(200_000, ge=1, description="time steps per kernel launch")
-    tol: float = Field(1e-6, gt=0, lt=1, description="local error tolerance of the adaptive "
+    tol: float = Field(1e-5, gt=0, lt=1, description="local error tolerance of the adaptive "
                        "implicit integrator, a fraction of L [-]")
     dt_init: Optional[float] = Field(None, gt=0, description="implicit: first time step "
                                      "[2 b0 / u]")
