@@ -78,10 +78,12 @@ class Simulation:
                         energy=energy, states=classify(x, m.delta_x))
 
     def _compile(self) -> None:
+        """JIT-compile every kernel a run launches (steps, snapshots, the field copies),
+        so that wall_s times the stepping alone."""
         t0 = time.perf_counter()
         self.integrator.advance(0, self.dt, 0.0)
-        self._total.evaluate()
-        self._elastic.evaluate()
+        self._check_finite()
+        self.snapshot("start", record=False)
         ti.sync()
         self.compile_s = time.perf_counter() - t0
 

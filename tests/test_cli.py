@@ -128,7 +128,8 @@ def test_killed_run_leaves_a_readable_series_that_renders(tmp_path):
 
 def test_info_prints_derived_numbers_without_running(tmp_path):
     p = taichirod("info", "scenes/pinned.toml", "--set", "gravity.L_over_Lg=0.5",
-                  "--set", "output.every=0.1")
+                  "--set", "output.every=0.1", "--set", "integrator.name=ab2",
+                  "--set", "integrator.dt=1e-7")
     assert p.returncode == 0, p.stderr
     text = p.stdout
     assert "L = 14," in text and "L/L_g = 0.5, L_g = 28 [2 b0]" in text

@@ -357,7 +357,7 @@ class BackwardEuler:
     def advance(self, n_steps: int, dt: float, clamp_v: float) -> None:
         """Advance the simulated time n_steps * dt (dt: the loop's time quantum) adaptively."""
         st = self.state
-        before = int(self.counts.to_numpy()[:, 0].max()) if n_steps > 0 else 0
+        before = int(self.counts.to_numpy()[:, 0].max())
         self._advance(n_steps * dt, clamp_v)
         stalled = self.stalled.to_numpy().nonzero()[0]
         if len(stalled):

@@ -1,0 +1,84 @@
+"""The full push phase diagram (scenes/phase_push.toml: 39 mu x 28 eps_y cells, one batch) with
+the default implicit integrator: wall time (compilation included) and the fraction of cells
+whose state agrees with the Adams-Bashforth reference shipped in benchmarks/data/.
+
+    python benchmarks/bench_phase_diagram.py        # -> benchmarks/results/phase_push.json,
+                                                    #    renders/phase_push.png
+"""
+import csv
+import json
+import time
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from taichirod import theory  # noqa: E402
+from taichirod.runner import run_scene  # noqa: E402
+from taichirod.scene import load_scene  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+REFERENCE = sorted((ROOT / "benchmarks" / "data").glob("phase_ab2_*.csv"))
+MARK = {"P": ("^", "tab:green"), "PS": ("o", "tab:orange"), "CS": ("s", "tab:blue")}
+
+
+def cells(path):
+    """{(mu, eps_y): row} of an observables.csv."""
+    return {(round(float(r["mu"]), 4), round(float(r["eps_y"]), 4)): r for r in csv.DictReader(open(path))}
+
+
+def main():
+    out = ROOT / "runs" / "phase_push"
+    t0 = time.perf_counter()
+    summary = run_scene(load_scene(ROOT / "scenes" / "phase_push.toml"), out)
+    total = time.perf_counter() - t0
+    fast = cells(out / "observables.csv")
+    ref = {}
+    for f in REFERENCE:
+        ref.update(cells(f))
+    common = [k for k in ref if k in fast]
+    agree = [k for k in common if fast[k]["state"] == ref[k]["state"]]
+    L = summary["model"]["L"]
+    dx = max(abs(float(fast[k]["x_end"]) - float(ref[k]["x_end"])) / L for k in common)
+    dfy = max(abs(float(fast[k]["fy"]) / float(ref[k]["fy"]) - 1) for k in common)
+    result = {"cells": len(fast), "wall_s_total": total, "wall_s_stepping": summary["wall_s"],
+              "compile_s": summary["compile_s"], "reference_cells": len(common),
+              "agreement": len(agree) / len(common), "max_x_end_error_over_L": dx,
+              "max_fy_relative_error": dfy, "reference": [f.name for f in REFERENCE]}
+    (ROOT / "benchmarks" / "results" / "phase_push.json").write_text(json.dumps(result, indent=2))
+    plot(fast, ref)
+    print(f"phase diagram: {len(fast)} cells in {total:.1f} s (stepping {summary['wall_s']:.1f} s, "
+          f"compile {summary['compile_s']:.1f} s); {len(agree)}/{len(common)} reference cells agree "
+          f"({100 * len(agree) / len(common):.1f}%), max |dx_end|/L = {dx:.2e}, max |dfy/fy| = {dfy:.2e}")
+
+
+def plot(fast, ref):
+    fig, ax = plt.subplots(figsize=(8.0, 4.8))
+    for state, (m, c) in MARK.items():
+        pts = np.array([k for k, r in fast.items() if r["state"] == state])
+        if len(pts):
+            ax.scatter(pts[:, 1], pts[:, 0], marker=m, s=14, color=c, label=f"{state} (implicit)")
+        pts = np.array([k for k, r in ref.items() if r["state"] == state])
+        if len(pts):
+            ax.scatter(pts[:, 1], pts[:, 0], marker=m, s=70, facecolors="none", edgecolors="k",
+                       linewidths=0.8)
+    ax.scatter([], [], marker="o", s=70, facecolors="none", edgecolors="k", label="AB2 reference")
+    eps = np.linspace(1e-3, theory.eps_areal_contact() * 0.999, 200)
+    ax.plot(eps, theory.mu_c_curve(eps), "k-", label="exact elastica $\\mu_c$")
+    ax.plot(eps, theory.linear_mu_c(eps), "k--", label="$0.4451\\sqrt{\\epsilon_y}$")
+    ax.axvline(theory.EPS_MAX_SEMICIRCLE, color="gray", lw=0.8, ls=":", label="$1-2/\\pi$")
+    ax.set_xlabel("$\\epsilon_y$ (nominal clamp strain)")
+    ax.set_ylabel("$\\mu$")
+    ax.set_xlim(0, 0.72)
+    ax.set_ylim(0, 1.05)
+    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    ax.set_title("Push phase diagram, N = 30 (paper Fig. 2)")
+    fig.tight_layout()
+    fig.savefig(ROOT / "renders" / "phase_push.png", dpi=120)
+
+
+if __name__ == "__main__":
+    main()
