@@ -48,10 +48,10 @@ n_hang = 4
 samples = 20
 wait = 2.0
 [integrator]
-name = "implicit"
-dt = 1e-6
+name = "ab2"
+dt = 1e-7
 chunk = 1000
-tol = 1e-5
+tol = 1e-4
 dt_init = 1e-7
 [sweep]
 L_over_Lg = [0.0, 1.0, 2.0]
