@@ -113,10 +113,13 @@ class Model:
 
         Stretch 4 k_st (a bond's two ends) plus bend 4 (w_{i-1} + 2 w_i + w_{i+1}) k_b / b0^2
         (the (1,-2,1) stencil of beta ~ |second difference| / b0, vertex weights w = 1 but
-        clamp_factor at the clamp vertex): the Gershgorin bound, 16 k_b / b0^2 for the paper.
+        clamp_factor at the clamp vertex): the Gershgorin bound, 16 k_b / b0^2 for the paper;
+        with self-contact, 2 z k_ex for the row sum of the pair Hessians k_ex n n^T of z
+        neighbours in contact (z = 6 in 2D, 12 in 3D, close packing).
         """
         bend = 4.0 * (3.0 + max(self.clamp_factor, 1.0)) * self.k_b / self.b0**2
-        return (4.0 * self.k_st + bend) / self.gamma
+        contact = 2.0 * (6 if self.dim == 2 else 12) * self.k_ex if self.terms.self_contact else 0.0
+        return (4.0 * self.k_st + bend + contact) / self.gamma
 
     def initial_positions(self) -> np.ndarray:
         """[R, N, D] positions at t = 0: straight, or buckled at eps_start."""

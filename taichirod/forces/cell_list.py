@@ -11,7 +11,9 @@ integrators' per-rod loop): fields are indexed by the rod r.
 Why a Verlet list rather than rebinning every step: with dt ~ 1e-7 a bead moves
 ~1e-7 [2 b0] per step, so a skin of 0.2 sigma lasts ~1e5 steps; a step then costs
 the O(N) displacement check plus one evaluation per listed pair, instead of a walk
-over 3^D cells per bead.
+over 3^D cells per bead. Measured (benchmarks/bench_contact_scaling.py, 3D, a stack of
+touching turns): self-contact adds ~25% to a step at every N from 100 to 10,000, and a
+rebuild costs about two steps.
 """
 import weakref
 
@@ -22,9 +24,9 @@ SKIN = 0.2
 """The Verlet skin in units of sigma."""
 
 PAIRS_PER_BEAD = 16
-"""Capacity of the list per bead (pairs counted once). A dense random packing has
-about 4 pairs per bead within 2.2 sigma; more than 16 means the beads overlap far
-beyond any physical pile (a diverged run), and is reported by :func:`check_overflow`."""
+"""Capacity of the list per bead (pairs counted once). Touching spheres have at most 12
+neighbours (6 pairs per bead); more than 16 pairs per bead within 2.2 sigma means beads
+overlapping far beyond any physical pile (a diverged run), reported by :func:`check_overflow`."""
 
 _PRIMES = (73856093, 19349663, 83492791)
 
@@ -70,7 +72,6 @@ class NeighbourList:
                                                      self.overflow, self.builds)
         N, D, cap, mask = self.N, self.D, self.capacity, self.n_buckets - 1
         side, cut2, hs2 = self.cutoff, self.cutoff**2, self.half_skin**2
-        offsets = [tuple(o) for o in np.ndindex(*([3] * D))]      # the 3^D stencil, shifted by -1
 
         @ti.func
         def bucket(c):
@@ -92,8 +93,12 @@ class NeighbourList:
                 head[r, h] = i
             n = 0
             for i in range(N):
-                for k in ti.static(range(len(offsets))):
-                    c = cell[r, i] + ti.Vector(offsets[k], ti.i32) - 1
+                for k in range(3**D):                             # the 3^D cells around bead i
+                    c = cell[r, i]
+                    q = k
+                    for a in ti.static(range(D)):
+                        c[a] += q % 3 - 1
+                        q //= 3
                     j = head[r, bucket(c)]
                     while j >= 0:
                         if j > i + 1 and (cell[r, j] == c).all():

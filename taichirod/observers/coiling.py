@@ -118,9 +118,9 @@ class CoilingObserver(Observer):
     def sample(self, snap: Snapshot) -> None:
         if not snap.record:
             return
-        fed = self.sim.fed_length if self.sim.feed else float("nan")
         for r, row in enumerate(coiling_rows(snap, self.sim.model)):
-            self.rows.append({"t": snap.t, "leg": snap.leg, "rod": r, "fed_length": fed, **row})
+            self.rows.append({"t": snap.t, "leg": snap.leg, "rod": r,
+                              "fed_length": self.sim.fed_length, **row})
 
     def radius(self, rod: int = 0, last: float = 0.5) -> float:
         return steady_radius(self.rows, rod, last)

@@ -1,0 +1,143 @@
+"""The coiling study: the coil radius R / L_g of a twist-free string laid on the substrate,
+against the feeding height H / L_g (the feed protocol) and against L / L_g (the paper's 3D
+case: a strip of N beads pushed to eps_y, its last figure and the SM's "planar coiling states").
+
+L_g = (EI / rho g)^(1/3) is a material length. A coiling string is set by three groups:
+L_g / b0 (the resolution), Q = rho g L_g / (gamma' u) = EI / (gamma' u L_g^3) (the weight-
+driven speed over the feed speed: Q >> 1 is quasi-static; gamma' = gamma / b0 the drag per
+length) and mu; a string fed to ``fed`` L_g has N = fed L_g / b0 + 2 beads and L = fed L_g,
+so its Model has L_over_Lg = fed.
+"""
+from __future__ import annotations
+
+import csv
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..model import B0_PAPER, Model, paper_model
+from ..observers.coiling import CoilingObserver
+from ..protocols import make_feed, make_protocol
+from ..simulation import Simulation
+
+K_EX_RATIO = 1.0
+"""The coiling scenes' excluded-volume stiffness k_ex b0^2 / k_b: contacts as stiff as bending
+at the bead scale (the paper's ratio, 0.0056, lets beads pass through each other in a pile).
+A coil stack collapsing under its weight then interpenetrates by 5.8% of sigma at most (9.6%
+at 0.5; tests/test_hard_cases.py); the stability bound grows by 2 z k_ex (z = 6 in 2D, 12 in
+3D), in 3D by 24 k_b / b0^2, about the bound of stretch and bend (26 k_b / b0^2)."""
+
+COLUMNS = ["kind", "H_over_Lg", "L_over_Lg", "R_over_Lg", "n_loops", "contact_over_Lg",
+           "overlap_over_sigma", "steps", "wall_s"]
+
+
+def coil_model(fed: float = 20.0, L_g: float = 4.0, beads_per_Lg: int = 8, Q: float = 10.0,
+               mu: float = 0.2, mu_k_ratio: float = 0.8, dim: int = 3,
+               k_ex_ratio: float = K_EX_RATIO, seed: int = 0) -> Model:
+    """A string of length fed L_g for a feed: L_g [2 b0], b0 = L_g / beads_per_Lg, the bending
+    stiffness from Q (EI = Q gamma' u L_g^3), EA / EI the paper's, k_ex = k_ex_ratio k_b / b0^2."""
+    b0 = L_g / beads_per_Lg
+    N = int(round(fed * beads_per_Lg)) + 2
+    gamma_per_length = 1.0 / B0_PAPER                   # paper_model holds the paper's drag per length
+    EI = Q * gamma_per_length * L_g**3
+    k_b = EI / B0_PAPER**2                              # paper_model's units: EI = k_b B0^2
+    k_st = 2.5 * k_b                                    # the paper's EA / EI
+    k_ex = k_ex_ratio * k_b * (B0_PAPER / b0) ** 3      # model k_ex b0^2 / k_b = k_ex_ratio
+    return paper_model(N=N, length=(N - 2) * b0, dim=dim, mu=(mu,), mu_k_ratio=mu_k_ratio,
+                       L_over_Lg=((N - 2) * b0 / L_g,), k_b=k_b, k_st=k_st, k_ex=k_ex, seed=seed)
+
+
+def feed_run(H_over_Lg: float, fed: float = 20.0, samples: int = 100, integrator: str = "ab2",
+             dt: float | None = None, progress: bool = False, **model_options) -> dict:
+    """One feed from H = H_over_Lg L_g to ``fed`` L_g: its steady coil (observers/coiling.py)."""
+    model = coil_model(fed=fed, **model_options)
+    L_g = float(model.L_g[0])
+    coil = CoilingObserver()
+    sim = Simulation(model, make_feed(model, H_over_Lg * L_g, model.L, samples=samples),
+                     integrator=integrator, dt=dt, observers=[coil])
+    t0 = time.perf_counter()
+    sim.run(progress=progress)
+    return _row(coil, 0, "feed", H_over_Lg, fed, L_g, sim, time.perf_counter() - t0)
+
+
+def push_run(L_over_Lg, N: int = 100, eps_y: float = 0.15, mu: float = 0.2,
+             d_eps: float = 0.025, wait_factor: float = 2.0, integrator: str = "ab2",
+             dt: float | None = None, k_ex_ratio: float = K_EX_RATIO,
+             progress: bool = False) -> list[dict]:
+    """The paper's 3D case: its strip of N beads (k_b, k_st the paper's) with gravity
+    L / L_g, pushed to eps_y in steps of d_eps; one batch, one result per L / L_g."""
+    G = tuple(float(g) for g in np.atleast_1d(L_over_Lg))
+    k_b = 9.0e4
+    model = paper_model(N=N, dim=3, mu=[mu] * len(G), L_over_Lg=G, k_b=k_b,
+                        k_ex=k_ex_ratio * k_b)
+    coil = CoilingObserver()
+    segments = make_protocol("push", model.L, model.u, eps_y, d_eps, wait_factor)
+    sim = Simulation(model, segments, integrator=integrator, dt=dt, observers=[coil])
+    t0 = time.perf_counter()
+    sim.run(progress=progress)
+    wall = time.perf_counter() - t0
+    return [_row(coil, r, "push", float("nan"), g, float(model.L_g[r]), sim, wall)
+            for r, g in enumerate(G)]
+
+
+def _row(coil, r, kind, H_over_Lg, G, L_g, sim, wall) -> dict:
+    """The study's row of rod r of a finished run."""
+    rows = [row for row in coil.rows if row["rod"] == r]
+    last = rows[-1]
+    return {"kind": kind, "H_over_Lg": H_over_Lg, "L_over_Lg": G,
+            "R_over_Lg": coil.radius(r) / L_g, "n_loops": last["n_loops"],
+            "contact_over_Lg": last["contact_length"] / L_g,
+            "overlap_over_sigma": max(row["overlap_max"] for row in rows) / sim.model.sigma,
+            "steps": sim.state.steps, "wall_s": wall}
+
+
+def coiling_study(out_dir, heights=(1.0, 2.0, 4.0), L_over_Lg=(), fed: float = 20.0,
+                  push_N: int = 100, integrator: str = "ab2", dt: float | None = None,
+                  samples: int = 100, progress: bool = False, **model_options) -> list[dict]:
+    """Sweep the feeding height H / L_g (one feed each, to ``fed`` L_g; model_options go to
+    coil_model: L_g, beads_per_Lg, Q, mu, dim, ...) and L / L_g (one batched push of the
+    paper's 3D case with push_N beads), and write
+
+    out_dir/coiling.csv  one row per run: COLUMNS (R_over_Lg: the steady coil radius / L_g;
+                         overlap_over_sigma: the deepest interpenetration of the run / sigma)
+    out_dir/coiling.png  R / L_g against H / L_g and against L / L_g
+
+    Returns the rows. Either sweep may be empty. Runs take ~fed L_g / (u dt) steps each: use
+    the implicit integrator, or a small ``fed``, for a quick look.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    rows = [feed_run(h, fed=fed, samples=samples, integrator=integrator, dt=dt,
+                     progress=progress, **model_options) for h in heights]
+    if len(L_over_Lg):
+        rows += push_run(L_over_Lg, N=push_N, integrator=integrator, dt=dt, progress=progress)
+    write_csv(out / "coiling.csv", rows)
+    plot(rows, out / "coiling.png")
+    return rows
+
+
+def write_csv(path: Path, rows: list[dict]) -> None:
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=COLUMNS)
+        w.writeheader()
+        for row in rows:
+            w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()})
+
+
+def plot(rows: list[dict], path: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.6), constrained_layout=True)
+    for ax, kind, key, label in ((axes[0], "feed", "H_over_Lg", "feeding height $H/L_g$"),
+                                 (axes[1], "push", "L_over_Lg", "$L/L_g$ (pushed, $\\epsilon_y$ fixed)")):
+        pts = sorted((r[key], r["R_over_Lg"]) for r in rows if r["kind"] == kind)
+        if pts:
+            ax.plot(*zip(*pts), "o-")
+        ax.set_xlabel(label)
+        ax.set_ylabel("coil radius $R/L_g$")
+        ax.set_title(kind)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

@@ -1,0 +1,115 @@
+"""Coiling observables (observers/coiling.py) on strings of known geometry, their columns in
+observables.csv, and a small run of the coiling study."""
+import csv
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from taichirod.model import paper_model
+from taichirod.observers import coiling
+from taichirod.observers.base import FREE, STICK, Snapshot
+from taichirod.observers.observables import COLUMNS, ObservablesCSV
+from taichirod.studies.coiling import coiling_study
+
+
+def snapshot(x, touching):
+    """A one-rod snapshot of positions x [N, D] with the beads ``touching`` on the substrate."""
+    N, D = x.shape
+    friction = np.where(touching, STICK, FREE)[None]
+    zeros = np.zeros((1, N, D))
+    return Snapshot(t=1.0, eps_y=np.zeros(1), x=x[None], v=zeros, force=zeros, substrate=zeros,
+                    friction=friction, curvature=np.zeros((1, N)), energy=np.zeros(1),
+                    states=("P",))
+
+
+def coil(turns, radius, b0, drift=0.0):
+    """A flat coil on the substrate: `turns` loops of `radius`, beads b0 apart, its centre
+    drifting by `drift` per loop along x; then a vertical piece up to a clamp."""
+    n = int(round(turns * 2 * np.pi * radius / b0))
+    phi = b0 / radius * np.arange(n)
+    x = np.zeros((n + 10, 3))
+    x[:n, 0] = radius * np.cos(phi) + drift * phi / (2 * np.pi)
+    x[:n, 2] = radius * np.sin(phi)
+    x[:n, 1] = 0.25
+    x[n:] = x[n - 1] + np.outer(np.arange(1, 11), [0.0, b0, 0.0])
+    return x, np.arange(n + 10) < n
+
+
+@pytest.mark.parametrize("turns", [2, 3])
+def test_a_flat_coil_has_its_loops_and_radius(turns):
+    # n ~ turns 2 pi R / b0 contact points b0 apart on a circle of radius R: the winding
+    # around their centre is (n - 1) b0 / (2 pi R), the newest loop's radius is R, and the
+    # contact length is n b0.
+    model = paper_model(N=10, dim=3)
+    R = 3.0
+    x, touching = coil(turns, R, model.b0)
+    row, = coiling.coiling_rows(snapshot(x, touching), model)
+    n = touching.sum()
+    assert row["n_loops"] == pytest.approx((n - 1) * model.b0 / (2 * np.pi * R), abs=1e-3)
+    assert row["coil_radius"] == pytest.approx(R, rel=1e-3)
+    assert row["contact_length"] == n * model.b0
+
+
+def test_a_drifting_coil_measures_its_newest_loop():
+    # The centre moves by 2 R / 3 per loop: the radius of the newest loop is still R, while
+    # the centroid of all contacts lies off the newest loop's centre.
+    model = paper_model(N=10, dim=3)
+    x, touching = coil(4.0, 3.0, model.b0, drift=2.0)
+    row, = coiling.coiling_rows(snapshot(x, touching), model)
+    assert row["coil_radius"] == pytest.approx(3.0, rel=0.05)
+
+
+def test_a_straight_line_of_contacts_is_half_a_loop_and_no_coil():
+    # A line winds by pi around its midpoint; no loop is complete, so no radius.
+    model = paper_model(N=20, dim=3)
+    x = np.zeros((20, 3))
+    x[:, 0] = model.b0 * np.arange(20)
+    x[:, 1] = 0.25
+    row, = coiling.coiling_rows(snapshot(x, np.ones(20, bool)), model)
+    assert row["n_loops"] == pytest.approx(0.5)
+    assert np.isnan(row["coil_radius"])
+
+
+def test_interpenetration_counts_only_pairs_two_apart():
+    # max(2 sigma - r_ij) over |i - j| >= 2; bonded neighbours (|i - j| = 1) never count.
+    sigma = 0.25
+    x = np.array([[0.0, 0.0], [0.5, 0.0], [0.5, 0.5], [0.05, 0.45]])
+    # the only pair closer than 2 sigma = 0.5 is (0, 3): r = hypot(0.05, 0.45)
+    assert coiling.max_interpenetration(x, sigma) == pytest.approx(0.5 - np.hypot(0.05, 0.45))
+    x[1] = [0.3, 0.0]                                                # bonded, 0.3 < 2 sigma
+    assert coiling.max_interpenetration(x[:2], sigma) == 0.0
+
+
+def test_planar_loops_count_the_tangent_turning():
+    # In 2D the loops stand in the x-y plane: n_loops = |total turning of the tangent| / 2 pi.
+    model = paper_model(N=40, dim=2)
+    phi = np.linspace(0, 2 * np.pi * 1.25, 40)
+    x = np.column_stack([np.cos(phi), 1.0 + np.sin(phi)])
+    row, = coiling.coiling_rows(snapshot(x, np.zeros(40, bool)), model)
+    assert row["n_loops"] == pytest.approx(1.25 * 38 / 39, rel=1e-9)     # bonds at phi_0.5 .. phi_38.5
+    assert np.isnan(row["coil_radius"])
+
+
+def test_observables_csv_takes_the_coiling_columns(tmp_path):
+    model = paper_model(N=10, dim=3)
+    x, touching = coil(1.5, 3.0, model.b0)
+    model = paper_model(N=len(x), dim=3)
+    obs = ObservablesCSV(tmp_path / "observables.csv", extra=[(coiling.COLUMNS, coiling.coiling_rows)])
+    obs.begin(SimpleNamespace(model=model))
+    obs.sample(snapshot(x, touching))
+    obs.close()
+    with open(tmp_path / "observables.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert list(rows[0]) == COLUMNS + coiling.COLUMNS
+    assert float(rows[0]["coil_radius"]) == pytest.approx(3.0, rel=1e-3)
+
+
+def test_coiling_study_writes_its_table_and_plot(tmp_path):
+    # A tiny feed (6 beads, fed 2 L_g): the files, one row per height, finite contact data.
+    rows = coiling_study(tmp_path, heights=(1.6, 1.8), fed=2.0, beads_per_Lg=2, samples=4)
+    assert [r["H_over_Lg"] for r in rows] == [1.6, 1.8]
+    with open(tmp_path / "coiling.csv") as f:
+        table = list(csv.DictReader(f))
+    assert len(table) == 2 and float(table[0]["contact_over_Lg"]) > 0
+    assert (tmp_path / "coiling.png").stat().st_size > 1000

@@ -1,0 +1,55 @@
+"""The feed (protocols.make_feed): the prescribed beads k >= n_free move down the vertical line
+at u, y_k(t) = H + (k - n_hang + 1/2) b0 - u t, a bead is freed once y_k < H, so the clamp
+stays at H (its lowest bead in [H - u dt chunk, H + b0)) and the fed length grows at u:
+fed_length(t) = (n_hang - 1/2) b0 + u t."""
+import numpy as np
+import pytest
+
+from taichirod.observers.base import Observer
+from taichirod.protocols import make_feed
+from taichirod.simulation import Simulation
+from taichirod.studies.coiling import coil_model
+
+
+class Trace(Observer):
+    """Copies what the test checks at every recorded instant."""
+
+    def begin(self, sim):
+        self.sim, self.rows = sim, []
+
+    def sample(self, snap):
+        self.rows.append((snap.t, self.sim.fed_length, int(self.sim.state.n_free.to_numpy()[0]),
+                          snap.x[0].copy(), snap.v[0].copy()))
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_feed_grows_at_u_with_the_clamp_at_H(dim):
+    model = coil_model(fed=3.0, beads_per_Lg=4, dim=dim)            # N = 14, b0 = 1, L_g = 4
+    H, n_hang, b0, u = 6.0, 3, model.b0, model.u
+    feed = make_feed(model, H, model.L, n_hang=n_hang, samples=8)
+    trace = Trace()
+    sim = Simulation(model, feed, observers=[trace])
+    assert sim.feed_chunk * u * sim.dt <= 0.05 * b0                  # < b0/20 between checks
+    sim.run()
+    assert len(trace.rows) == 8
+    k = np.arange(model.N)
+    for t, fed, n_free, x, v in trace.rows:
+        assert fed == pytest.approx((n_hang - 0.5) * b0 + u * t, rel=1e-12)
+        y_k = H + (k - n_hang + 0.5) * b0 - u * t                     # the prescribed schedule
+        assert n_free == min(n_hang + np.count_nonzero(y_k[n_hang:] < H), model.N - 2)
+        held = k >= n_free
+        np.testing.assert_allclose(x[held, 1], y_k[held], rtol=0, atol=1e-9)
+        assert np.all(x[held][:, [a for a in range(dim) if a != 1]] == 0.0)   # on the vertical line
+        assert H - 8 * u * sim.dt <= x[n_free, 1] < H + b0           # the clamp stays at H (to
+                                                                     # the segments' rounding)
+        assert np.all(v[held] == 0.0) and np.abs(v[:n_free]).max() > 0.0    # released beads are free
+    assert abs(trace.rows[-1][1] - model.L) <= 8 * u * sim.dt         # fed to the whole string,
+                                                                     # to the segments' rounding to dt
+
+
+def test_feed_rejects_a_bad_height_or_length():
+    model = coil_model(fed=3.0, beads_per_Lg=4, dim=2)
+    with pytest.raises(ValueError, match="^protocol.height"):
+        make_feed(model, 1.0, model.L)                               # the tip would start in the wall
+    with pytest.raises(ValueError, match="^protocol.fed_length"):
+        make_feed(model, 6.0, model.L + 1.0)                         # longer than (N - 2) b0
