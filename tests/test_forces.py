@@ -4,7 +4,7 @@ straight, relaxed chain."""
 import numpy as np
 import pytest
 
-from conftest import probe
+from conftest import check_minus_gradient, probe
 
 TERMS = ["stretch", "bend", "excluded_volume", "substrate", "gravity"]
 
@@ -36,22 +36,7 @@ def test_force_is_minus_energy_gradient(term, dim, small_chain, rng):
     # F_i = -dU/dr_i (SM Eqs. 2-8); the substrate with mu = mu_k = 0 is the LJ wall alone.
     model = small_chain(N=9, dim=dim, mu=(0.0,), L_over_Lg=(2.0,))
     state, p = probe(model, [term])
-    x = config(term, model.N, dim, rng)
-    state.set_positions(x)
-    p.evaluate()
-    force = state.f.to_numpy()[0]
-    h = 1e-6
-    grad = np.zeros_like(force)
-    for i in range(model.N):
-        for a in range(dim):
-            for sgn in (1, -1):
-                y = x.copy()
-                y[0, i, a] += sgn * h
-                state.set_positions(y)
-                grad[i, a] += sgn * p.evaluate()[0] / (2 * h)
-    scale = np.abs(force).max()
-    assert scale > 0, "the configuration does not exercise the term"
-    np.testing.assert_allclose(force, -grad, atol=2e-6 * scale)
+    check_minus_gradient(state, p, config(term, model.N, dim, rng))
 
 
 @pytest.mark.parametrize("dim", [2, 3])

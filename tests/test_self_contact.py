@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 import taichi as ti
 
-from conftest import probe
+from conftest import check_minus_gradient, probe
 from taichirod.forces import excluded_volume
 from taichirod.forces.cell_list import SKIN, NeighbourList, check_overflow
 from taichirod.state import State
@@ -89,20 +89,7 @@ def test_cell_list_force_is_minus_energy_gradient(dim, small_chain, rng):
     model = small_chain(N=30, dim=dim)
     assert excluded_volume.default_method(model.N) == "cell_list"
     state, p = probe(model, ["excluded_volume"])
-    x = crumpled(model.N, dim, rng)[None]
-    state.set_positions(x)
-    p.evaluate()
-    force = state.f.to_numpy()[0]
-    h = 1e-6
-    grad = np.zeros_like(force)
-    for i in range(model.N):
-        for a in range(dim):
-            for sgn in (1, -1):
-                y = x.copy()
-                y[0, i, a] += sgn * h
-                state.set_positions(y)
-                grad[i, a] += sgn * p.evaluate()[0] / (2 * h)
-    np.testing.assert_allclose(force, -grad, atol=2e-6 * np.abs(force).max())
+    check_minus_gradient(state, p, crumpled(model.N, dim, rng)[None])
 
 
 @pytest.mark.parametrize("dim", [2, 3])
