@@ -69,6 +69,30 @@ def _size(text: str) -> list[int]:
     return [int(w), int(h)]
 
 
+def _floats(text: str) -> tuple[float, ...]:
+    try:
+        values = tuple(float(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        values = ()
+    if not values or min(values) <= 0:
+        raise argparse.ArgumentTypeError(f"expected positive numbers separated by commas, got {text!r}")
+    return values
+
+
+def cmd_study(args) -> int:
+    from .studies.coiling import coiling_study
+    rows = coiling_study(args.out, heights=args.heights, L_over_Lg=args.L_over_Lg or (),
+                         fed=args.fed, samples=args.samples, integrator=args.integrator,
+                         progress=not args.quiet and sys.stderr.isatty(),
+                         beads_per_Lg=args.beads_per_Lg, mu=args.mu)
+    for r in rows:
+        print(f"{r['kind']}: H/L_g = {r['H_over_Lg']:.3g}, L/L_g = {r['L_over_Lg']:.3g}: "
+              f"R/L_g = {r['R_over_Lg']:.3g}, loops {r['n_loops']:.2f}, "
+              f"overlap {r['overlap_over_sigma']:.3f} sigma")
+    print(f"{args.out}: coiling.csv, coiling.png ({len(rows)} runs)")
+    return 0
+
+
 def _summary_line(out, s: dict) -> str:
     states = " ".join(f"mu={r['mu']:.3g}" + (f",L/Lg={r['L_over_Lg']:.3g}" if r["L_over_Lg"] else "")
                       + f":{r['state']}" for r in s["final"])
@@ -174,7 +198,7 @@ def cmd_render(args) -> int:
 def parser() -> argparse.ArgumentParser:
     fmt = argparse.RawDescriptionHelpFormatter
     top = argparse.ArgumentParser(prog="taichirod", description=MAIN_HELP, formatter_class=fmt)
-    sub = top.add_subparsers(dest="verb", required=True, metavar="{run,info,render}")
+    sub = top.add_subparsers(dest="verb", required=True, metavar="{run,info,render,study}")
     sets = dict(action="append", metavar="KEY=VALUE",
                 help="override a scene key, value in TOML syntax, e.g. --set substrate.mu=0.2 "
                      "or --set 'sweep.mu=[0.2, 0.6]' (repeatable)")
@@ -207,6 +231,27 @@ def parser() -> argparse.ArgumentParser:
     ren.add_argument("--size", type=_size, metavar="WxH", help="image size in pixels, e.g. 480x270 "
                      "(default: render.window_size)")
     ren.set_defaults(func=cmd_render)
+
+    st = sub.add_parser("study", help="parameter studies: coiling", formatter_class=fmt,
+                        description="taichirod study coiling: feed a 3D string onto the substrate "
+                        "from each height H (in L_g) to a fed length, and push the paper's 3D case "
+                        "at each L/L_g; writes OUT/coiling.csv (the steady coil radius / L_g, loops, "
+                        "contact length, deepest interpenetration) and OUT/coiling.png.\n\n"
+                        "example: taichirod study coiling --out runs/coil --heights 2,4,6 --fed 40")
+    st.add_argument("study", choices=["coiling"], help="the study to run")
+    st.add_argument("--out", required=True, help="output folder")
+    st.add_argument("--heights", type=_floats, default=(1.0, 2.0, 4.0),
+                    help="feeding heights H / L_g, comma-separated (default 1,2,4)")
+    st.add_argument("--L-over-Lg", dest="L_over_Lg", type=_floats,
+                    help="L / L_g of pushed 3D strips (N = 100), comma-separated (default none)")
+    st.add_argument("--fed", type=float, default=20.0, help="fed length / L_g (default 20)")
+    st.add_argument("--beads-per-Lg", type=int, default=8, help="resolution (default 8)")
+    st.add_argument("--mu", type=float, default=0.2, help="static friction (default 0.2)")
+    st.add_argument("--samples", type=int, default=100, help="recorded instants per run (default 100)")
+    st.add_argument("--integrator", choices=["ab2", "implicit"], default="ab2",
+                    help="time integrator (default ab2)")
+    st.add_argument("--quiet", action="store_true", help="no progress bar")
+    st.set_defaults(func=cmd_study)
     return top
 
 

@@ -203,3 +203,15 @@ def test_protocol_segments():
     cyc = make_protocol("cycle", L=14.0, u=1.0, eps_max=0.25, d_eps=0.025)
     waits = [s.duration for s in cyc if s.leg == "wait"]
     assert waits == pytest.approx([14 * 0.25] * 2)                 # t_wait = t_push (SM)
+
+
+def test_study_coiling_writes_its_table_and_plot(tmp_path):
+    # a tiny feed (fed 2 L_g at 2 beads per L_g) from two heights: one row each, the plot
+    out = tmp_path / "coil"
+    p = taichirod("study", "coiling", "--out", str(out), "--heights", "1.6,1.8", "--fed", "2",
+                  "--beads-per-Lg", "2", "--samples", "4", "--quiet")
+    assert p.returncode == 0, p.stderr
+    assert len(list(csv.DictReader(open(out / "coiling.csv")))) == 2
+    assert (out / "coiling.png").stat().st_size > 1000
+    bad = taichirod("study", "coiling", "--out", str(out), "--heights", "-1")
+    assert bad.returncode == 2 and "positive numbers" in bad.stderr
