@@ -14,7 +14,6 @@ PyElastica's records (benchmarks/bench_pyelastica.py) join panel (a) if present.
 """
 import argparse
 import json
-import time
 from pathlib import Path
 
 import matplotlib

@@ -45,7 +45,6 @@ class Simulation:
         self.frame_steps = None if frame_every is None else max(1, int(round(frame_every / self.dt)))
         # a fed bead moves < b0 / 20 between two release checks
         self.feed_chunk = max(1, int(0.05 * model.b0 / (model.u * self.dt)))
-        self._total = Probe(model, self.state)
         self._elastic = Probe(model, self.state, [n for n in model.terms.names()
                                                    if n in ("stretch", "bend", "excluded_volume")])
         self.compile_s = 0.0
@@ -65,7 +64,6 @@ class Simulation:
         """Evaluate forces at the current positions and copy the state to numpy."""
         m, st = self.model, self.state
         energy = self._elastic.evaluate()
-        self._total.evaluate()
         self.integrator.publish_forces()
         x = st.x.to_numpy()
         f = st.f.to_numpy()

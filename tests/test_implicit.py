@@ -7,7 +7,7 @@ import pytest
 
 from taichirod.model import paper_model
 from taichirod.observers.observables import rows
-from taichirod.protocols import make_protocol
+from taichirod.protocols import Segment, make_protocol
 from taichirod.simulation import Simulation
 
 
@@ -71,7 +71,6 @@ def test_tighter_tolerance_gives_smaller_error():
     # the reference is AB2 at dt = 1e-7 (its own error is O(dt^2), far below these).
     def tip_path(integrator, **kw):
         model = paper_model(mu=(1.0,), self_contact=False, initial="buckled", eps_start=0.1)
-        from taichirod.protocols import Segment
         sim = Simulation(model, [Segment(0.05, -1.0, "push", True)], integrator=integrator, **kw)
         return sim.run().x[0]
     ref = tip_path("ab2", dt=1e-7)

@@ -1,4 +1,6 @@
-"""Integrators share one signature: ``advance(n_steps, dt, clamp_v)``.
+"""Integrators share one interface: ``advance(n_steps, dt, clamp_v)`` (advance the time
+n_steps * dt), ``dt_max()`` (stability bound), ``default_dt()``, and ``publish_forces()``
+(fill state.f, f_s and friction with the forces the integrator applies, for the observers).
 
 The clamp (beads N-2, N-1) is prescribed: its height follows the protocol's clamp
 velocity exactly; every other bead follows gamma dr/dt = F (SM Eq. 1).

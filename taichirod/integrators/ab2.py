@@ -4,7 +4,7 @@ Stable for dt * lambda_max < 1 (the real-axis limit of AB2), lambda_max = Model.
 
 import taichi as ti
 
-from ..forces import build_forces
+from ..forces import Probe, build_forces
 
 
 PAPER_DT = 1e-7
@@ -19,6 +19,7 @@ class AdamsBashforth2:
     def __init__(self, model, state):
         self.model, self.state = model, state
         self._force, _ = build_forces(model, state)
+        self._probe = Probe(model, state)
 
     def dt_max(self) -> float:
         """The explicit stability bound of dt."""
@@ -47,7 +48,8 @@ class AdamsBashforth2:
                         x[r, i][1] += dt * clamp_v
 
     def publish_forces(self) -> None:
-        """The observers' forces are the explicit rule's at the current state (forces.Probe)."""
+        """Fill state.f, f_s and friction for the observers: the explicit rule at the current state."""
+        self._probe.evaluate()
 
     def advance(self, n_steps: int, dt: float, clamp_v: float) -> None:
         """Take n_steps of size dt while the prescribed beads (i >= state.n_free) move
