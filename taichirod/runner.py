@@ -11,6 +11,7 @@ DIR/series.pvd       the VTK series of frames DIR/frames/frame_000000.vtu (obser
 from __future__ import annotations
 
 import json
+import math
 import time
 from pathlib import Path
 
@@ -18,6 +19,7 @@ import numpy as np
 
 from . import protocols
 from .model import Model, from_scene
+from .observers import coiling
 from .observers.observables import ObservablesCSV, rows
 from .observers.vtk import VTKObserver
 from .simulation import Simulation
@@ -75,14 +77,17 @@ def run_scene(scene, out_dir, progress: bool = False, extra_observers=()) -> dic
     """Run a validated scene, writing its files into out_dir; returns the summary."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    observers = [ObservablesCSV(out / "observables.csv"), *extra_observers]
+    coiling_scene = scene.protocol.kind == "feed" or scene.rod.dim == 3
+    extra = [(coiling.COLUMNS, coiling.coiling_rows)] if coiling_scene else []
+    observers = [ObservablesCSV(out / "observables.csv", extra=extra), *extra_observers]
     if scene.output.vtk:
         observers.append(VTKObserver(out, scene.output.fields))
     sim = build_simulation(scene, observers)
     summary = {
         "scene": scene.model_dump(mode="json"),
         "model": describe(sim.model),
-        "integrator": {"name": sim.integrator.name, "dt": sim.dt, "dt_max": sim.integrator.dt_max()},
+        "integrator": {"name": sim.integrator.name, "dt": sim.dt,
+                       "dt_max": sim.integrator.dt_max() if math.isfinite(sim.integrator.dt_max()) else None},
     }
     _write_summary(out / "summary.json", summary)
     t0 = time.perf_counter()
