@@ -2,7 +2,7 @@
 
 Reads only the series (``.pvd`` + ``.vtu`` frames), never the simulation. The
 chain is drawn as a tube coloured by a point field, over the substrate (y <= 0),
-with a caption from the frame's field data. Rendering is off-screen (VTK's EGL
+with a caption from the frame's field data (a feed's string not yet fed is left out). Rendering is off-screen (VTK's EGL
 render window); MP4 goes through the ffmpeg binary of imageio-ffmpeg, GIF
 through Pillow.
 """
@@ -62,6 +62,13 @@ def _field_value(mesh, name: str):
     return float(mesh.field_data[name][0]) if name in mesh.field_data else None
 
 
+def _drawn(mesh) -> int:
+    """How many beads of a frame to draw: the free ones and the clamp pair (a feed's string
+    not yet fed, stacked on the vertical above its clamp, is left out); all without n_free."""
+    n_free = _field_value(mesh, "n_free")
+    return mesh.n_points if n_free is None else min(mesh.n_points, int(n_free) + 2)
+
+
 def _caption(mesh, t: float) -> str:
     eps = _field_value(mesh, "eps_y")
     return f"t = {t:.4g}" + ("" if eps is None else f", eps_y = {eps:.4g}")
@@ -119,12 +126,13 @@ def render_series(pvd_path, out_png=None, movie=None, frames_dir=None, field: st
     if not series:
         raise ValueError(f"{pvd_path}: empty series")
     meshes = [pv.read(path) for _, path in series]
-    values = [_scalars(m, field) for m in meshes]
-    points = np.concatenate([m.points for m in meshes])
+    beads = [m.points[:_drawn(m)] for m in meshes]
+    values = [_scalars(m, field)[:len(b)] for m, b in zip(meshes, beads)]
+    points = np.concatenate(beads)
     if dim is None:
         dim = 2 if np.all(points[:, 2] == 0) else 3
     if tube_radius is None:
-        tube_radius = 0.5 * np.linalg.norm(np.diff(meshes[0].points, axis=0), axis=1).mean()
+        tube_radius = 0.5 * np.linalg.norm(np.diff(beads[0], axis=0), axis=1).mean()
 
     # Substrate: a slab under the chain whose top face is the plane y = 0.
     lo, hi = points.min(axis=0) - tube_radius, points.max(axis=0) + tube_radius
@@ -151,7 +159,7 @@ def render_series(pvd_path, out_png=None, movie=None, frames_dir=None, field: st
         style = dict(cmap="viridis", clim=(vmin, vmax), scalar_bar_args=bar)
 
     def tube(i):
-        pts, vals = meshes[i].points, values[i]
+        pts, vals = beads[i], values[i]
         if field in CATEGORICAL:   # one colour per bead, switching half-way between beads
             pts, vals = _split_bonds(pts, vals)
         line = pv.PolyData(pts, lines=np.concatenate([[len(pts)], np.arange(len(pts))]))

@@ -68,12 +68,13 @@ class Simulation:
         x = st.x.to_numpy()
         f = st.f.to_numpy()
         v = f / m.gamma
-        prescribed = np.arange(m.N)[None, :] >= st.n_free.to_numpy()[:, None]
+        n_free = st.n_free.to_numpy()
+        prescribed = np.arange(m.N)[None, :] >= n_free[:, None]
         v[prescribed] = 0.0
         return Snapshot(t=st.t, eps_y=np.full(m.R, st.eps_y), x=x, v=v, force=f,
                         substrate=st.f_s.to_numpy(), friction=st.friction.to_numpy(),
                         curvature=curvature(x, m.b0), leg=leg, record=record,
-                        energy=energy, states=classify(x, m.delta_x))
+                        energy=energy, states=classify(x, m.delta_x), n_free=n_free)
 
     def _compile(self) -> None:
         """JIT-compile every kernel a run launches (steps, snapshots, the field copies),

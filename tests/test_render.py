@@ -109,3 +109,19 @@ def test_committed_renders_are_small_and_shown():
     for path in files:
         assert path.stat().st_size < 2 * 2**20, f"{path.name} is over 2 MB"
         assert f"(renders/{path.name})" in readme, f"README.md does not show {path.name}"
+
+
+def test_feed_string_not_yet_fed_is_left_out(tmp_path):
+    """A frame with field data n_free draws beads 0..n_free+1 (the free ones and the clamp pair):
+    a feed's stack of unfed beads, here 60 beads up the vertical, changes nothing on screen."""
+    x = helix()
+    n = len(x)
+    stack = np.column_stack([np.zeros(60), x[-1, 1] + 0.5 * np.arange(1, 61), np.zeros(60)])
+    for name, points, extra in (("cut", x, {}), ("fed", np.vstack([x, stack]), {"n_free": n - 2})):
+        writer = SeriesWriter(tmp_path / name)
+        k = len(points)
+        writer.write(0.0, points, {"friction": np.r_[np.ones(n // 2), np.zeros(k - n // 2)].astype(np.int32)},
+                     {"eps_y": 0.0, **extra})
+        render_series(writer.pvd_path, out_png=tmp_path / f"{name}.png", window_size=SIZE)
+    cut, fed = (np.asarray(Image.open(tmp_path / f"{n}.png").convert("RGB")) for n in ("cut", "fed"))
+    assert np.array_equal(cut, fed)

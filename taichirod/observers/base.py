@@ -32,6 +32,7 @@ class Snapshot:
     record: bool = True      # True after a wait (an equilibrium record), False for a movie frame
     energy: np.ndarray | None = None   # [R] elastic energy U_st + U_b + U_ex [gamma u 2 b0]
     states: tuple = ()       # [R] P / PS / CS by the SM's rule
+    n_free: np.ndarray | None = None   # [R] int: beads 0..n_free-1 free, the rest prescribed
 
     @property
     def n_rods(self) -> int:

@@ -111,7 +111,9 @@ class VTKObserver(Observer):
     R > 1 rods: ``out_dir/series_rod003.pvd`` + ``out_dir/frames/rod003/frame_000000.vtu``.
     Point data (``fields``, default all): ``velocity`` and ``force`` [N, 3] (2D padded
     with 0), ``contact`` [N] 0/1, ``friction`` [N] 0 free / 1 stick / 2 slip,
-    ``curvature`` [N]; field data: ``t``, ``eps_y``, ``rod``. A snapshot at the time of
+    ``curvature`` [N]; field data: ``t``, ``eps_y``, ``rod`` and ``n_free`` (beads
+    0..n_free-1 are free; a feed's beads above n_free + 1 are the string not yet fed,
+    stacked above the clamp, which the renderer leaves out). A snapshot at the time of
     the frame before (a record that falls on a movie frame) is not written twice.
     """
 
@@ -144,5 +146,7 @@ class VTKObserver(Observer):
                 "friction": np.asarray(snap.friction[r], dtype=np.int32),
                 "curvature": np.asarray(snap.curvature[r], dtype=np.float64),
             }
-            writer.write(snap.t, snap.x[r], {name: data[name] for name in self.fields},
-                         {"eps_y": float(snap.eps_y[r]), "rod": r})
+            fields = {"eps_y": float(snap.eps_y[r]), "rod": r}
+            if snap.n_free is not None:
+                fields["n_free"] = int(snap.n_free[r])
+            writer.write(snap.t, snap.x[r], {name: data[name] for name in self.fields}, fields)
