@@ -69,6 +69,12 @@ def _size(text: str) -> list[int]:
     return [int(w), int(h)]
 
 
+def _count(text: str) -> int:
+    if not text.isdigit() or int(text) < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}")
+    return int(text)
+
+
 def _floats(text: str) -> tuple[float, ...]:
     try:
         values = tuple(float(v) for v in text.split(",") if v.strip())
@@ -83,7 +89,7 @@ def cmd_study(args) -> int:
     from .studies.coiling import coiling_study
     rows = coiling_study(args.out, heights=args.heights, L_over_Lg=args.L_over_Lg or (),
                          fed=args.fed, samples=args.samples, integrator=args.integrator,
-                         progress=not args.quiet and sys.stderr.isatty(),
+                         progress=not args.quiet and sys.stderr.isatty(), jobs=args.jobs,
                          beads_per_Lg=args.beads_per_Lg, mu=args.mu)
     for r in rows:
         print(f"{r['kind']}: H/L_g = {r['H_over_Lg']:.3g}, L/L_g = {r['L_over_Lg']:.3g}: "
@@ -245,11 +251,13 @@ def parser() -> argparse.ArgumentParser:
     st.add_argument("--L-over-Lg", dest="L_over_Lg", type=_floats,
                     help="L / L_g of pushed 3D strips (N = 100), comma-separated (default none)")
     st.add_argument("--fed", type=float, default=20.0, help="fed length / L_g (default 20)")
-    st.add_argument("--beads-per-Lg", type=int, default=8, help="resolution (default 8)")
+    st.add_argument("--beads-per-Lg", type=_count, default=8, help="resolution (default 8)")
     st.add_argument("--mu", type=float, default=0.2, help="static friction (default 0.2)")
-    st.add_argument("--samples", type=int, default=100, help="recorded instants per run (default 100)")
+    st.add_argument("--samples", type=_count, default=100, help="recorded instants per run (default 100)")
     st.add_argument("--integrator", choices=["ab2", "implicit"], default="ab2",
                     help="time integrator (default ab2)")
+    st.add_argument("--jobs", type=_count, default=1, help="feeds run at once, one process and "
+                    "core each (default 1; above 1 without progress bars)")
     st.add_argument("--quiet", action="store_true", help="no progress bar")
     st.set_defaults(func=cmd_study)
     return top

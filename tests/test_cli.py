@@ -215,3 +215,5 @@ def test_study_coiling_writes_its_table_and_plot(tmp_path):
     assert (out / "coiling.png").stat().st_size > 1000
     bad = taichirod("study", "coiling", "--out", str(out), "--heights", "-1")
     assert bad.returncode == 2 and "positive numbers" in bad.stderr
+    bad = taichirod("study", "coiling", "--out", str(out), "--jobs", "0")
+    assert bad.returncode == 2 and "--jobs" in bad.stderr and ">= 1" in bad.stderr

@@ -11,7 +11,10 @@ so its Model has L_over_Lg = fed.
 from __future__ import annotations
 
 import csv
+import multiprocessing
 import time
+from concurrent.futures import ProcessPoolExecutor
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -94,7 +97,8 @@ def _row(coil, r, kind, H_over_Lg, G, L_g, sim, wall) -> dict:
 
 def coiling_study(out_dir, heights=(1.0, 2.0, 4.0), L_over_Lg=(), fed: float = 20.0,
                   push_N: int = 100, integrator: str = "ab2", dt: float | None = None,
-                  samples: int = 100, progress: bool = False, **model_options) -> list[dict]:
+                  samples: int = 100, progress: bool = False, jobs: int = 1,
+                  **model_options) -> list[dict]:
     """Sweep the feeding height H / L_g (one feed each, to ``fed`` L_g; model_options go to
     coil_model: L_g, beads_per_Lg, Q, mu, dim, ...) and L / L_g (one batched push of the
     paper's 3D case with push_N beads), and write
@@ -104,12 +108,19 @@ def coiling_study(out_dir, heights=(1.0, 2.0, 4.0), L_over_Lg=(), fed: float = 2
     out_dir/coiling.png  R / L_g against H / L_g and against L / L_g
 
     Returns the rows. Either sweep may be empty. Runs take ~fed L_g / (u dt) steps each: use
-    the implicit integrator, or a small ``fed``, for a quick look.
+    a small ``fed`` or a coarse beads_per_Lg for a quick look. jobs > 1 runs the feeds in that
+    many processes at once (one core each; Taichi does not spread one run over cores), without
+    progress bars.
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    rows = [feed_run(h, fed=fed, samples=samples, integrator=integrator, dt=dt,
-                     progress=progress, **model_options) for h in heights]
+    run = partial(feed_run, fed=fed, samples=samples, integrator=integrator, dt=dt, **model_options)
+    if jobs > 1 and len(heights) > 1:
+        context = multiprocessing.get_context("spawn")   # a fresh Taichi runtime per process
+        with ProcessPoolExecutor(min(jobs, len(heights)), mp_context=context) as pool:
+            rows = list(pool.map(run, heights))
+    else:
+        rows = [run(h, progress=progress) for h in heights]
     if len(L_over_Lg):
         rows += push_run(L_over_Lg, N=push_N, integrator=integrator, dt=dt, progress=progress)
     write_csv(out / "coiling.csv", rows)
