@@ -77,3 +77,41 @@ def test_tighter_tolerance_gives_smaller_error():
     errors = [np.abs(tip_path("implicit", integrator_options={"tol": tol}) - ref).max()
               for tol in (1e-3, 1e-5)]
     assert errors[1] < 0.5 * errors[0]
+
+
+@pytest.mark.parametrize("with_contact_jacobian", [True, False])
+def test_one_long_step_through_self_contact(with_contact_jacobian):
+    """Backward Euler gamma (x1 - x0) / dt = F(x1) (SM Eq. 1) in ONE step of 200 contact times
+    gamma / k_ex, from a helix whose turns overlap by 10% of 2 sigma (no substrate, no gravity):
+    with the pairs' k_ex n n^T in the Newton matrix (contact_jacobian.py, Woodbury) Newton
+    converges and x1 solves the step, checked by an independent force evaluation (Probe).
+    Without them (the contacts lagged) the same step does not converge."""
+    from taichirod.forces import Probe
+    from taichirod.forces.cell_list import NeighbourList
+    from taichirod.integrators import make_integrator
+    from taichirod.state import State
+    from test_hard_cases import helix
+
+    model = paper_model(N=60, dim=3, substrate=False, k_ex=9.0e4)   # k_ex b0^2 = k_b
+    x0 = helix(model.N, model.b0, radius=2.0, pitch=1.8 * model.sigma, y0=50.0)
+    state = State(model)
+    state.set_positions(x0[None])
+    force = Probe(model, state)
+    force.evaluate()
+    f0 = np.abs(state.f.to_numpy()).max()
+    n_pairs = len(NeighbourList.of(state).pairs())
+    dt = 200 * model.gamma / model.k_ex
+    be = make_integrator("implicit", model, state, tol=1e9, dt_init=dt, dt_cap=dt)
+    be.has_contact = with_contact_jacobian            # compile-time switch, before the first launch
+    be.advance(1, dt, 0.0)
+    stats = be.stats()
+    if not with_contact_jacobian:
+        assert stats["rejected"][0] > 0                # the long step failed and was cut
+        return
+    assert n_pairs > 30 and stats["accepted"] == [1] and stats["rejected"] == [0]
+    x1 = state.x.to_numpy()[0]
+    force.evaluate()
+    f1 = state.f.to_numpy()[0][: model.N - 2]
+    residual = model.gamma * (x1 - x0)[: model.N - 2] / dt - f1
+    assert np.abs(residual).max() < 1e-6 * f0
+    assert np.abs(x1 - x0).max() > 0.05 * model.sigma  # the turns did move apart

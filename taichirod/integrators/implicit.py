@@ -2,8 +2,9 @@
 
 gamma (r_{n+1} - r_n) / dt = F(r_{n+1}), solved by (modified) Newton on the banded Jacobian:
 stretch and bend enter it by coloured finite differences (a bead's force depends on beads
-i-2..i+2, so beads five apart are perturbed together), the LJ wall analytically; excluded
-volume is lagged inside Newton. Friction (SM Eq. 9) is an active set at the new state: a
+i-2..i+2, so beads five apart are perturbed together), the LJ wall analytically, and the
+self-contact pairs, far off the band, as rank-one terms by the Woodbury identity
+(contact_jacobian.py). Friction (SM Eq. 9) is an active set at the new state: a
 stuck bead keeps its in-plane position while |T~| <= mu N, a slipping one feels
 -mu_k N T~/|T~| while |T~| > mu N; the step is re-solved until the set is consistent. Where
 neither holds (stuck, |T~| > mu N; slipping, |T~| <= mu N: the explicit rule chatters), the
@@ -21,6 +22,7 @@ from ..errors import SimulationError
 from ..forces import build_forces
 from ..forces.substrate import lj_normal, lj_stiffness
 from ..observers.base import FREE, SLIP, STICK
+from .contact_jacobian import ContactJacobian
 
 THRESHOLD = 3    # sliding with |T~| = mu N (reported as SLIP)
 CHATTER = 1e-2   # an inconsistent friction set is taken at dt <= CHATTER dt_cap
@@ -57,6 +59,8 @@ class BackwardEuler:
         internal = [n for n in model.terms.names() if n != "substrate"]
         self._internal, _ = build_forces(model, state, internal)
         self._local, _ = build_forces(model, state, ["stretch", "bend"])
+        self.has_contact = bool(model.terms.self_contact)
+        self.contact = ContactJacobian(model, state) if self.has_contact else None
         tau_b = (model.gamma / model.b0) * model.L**4 / model.EI   # bending time of the strip
         self.tol = tol
         self.dt_cap = tau_b / 400.0 if dt_cap is None else dt_cap
@@ -72,7 +76,9 @@ class BackwardEuler:
     def stats(self) -> dict:
         c = self.counts.to_numpy()
         return {"accepted": c[:, 0].tolist(), "rejected": c[:, 1].tolist(),
-                "newton": c[:, 2].tolist(), "chatter": c[:, 3].tolist()}
+                "newton": c[:, 2].tolist(), "chatter": c[:, 3].tolist(),
+                "contact_pairs_dropped": (self.contact.dropped.to_numpy().tolist()
+                                          if self.has_contact else [0] * self.model.R)}
 
     # ------------------------------------------------------------------ kernels
     @ti.func
@@ -156,6 +162,32 @@ class BackwardEuler:
                         self.A[r, k, w] -= gamma / dt
                         self.A[r, k, ky - k + w] -= self.state.mu[r] * k_i * e_a
         self._factor(r)
+        if ti.static(self.has_contact):
+            for p in range(self.contact.collect(r, nf)):
+                self.contact.load_column(r, p, self.b)
+                self._mask(r)
+                self._solve_band(r)
+                self.contact.store_column(r, p, self.b)
+            self.contact.factor(r)
+
+    @ti.func
+    def _in_contact(self, r) -> ti.i32:
+        """1 if the last Jacobian held contact pairs: their set is not smooth (a pair that
+        separates keeps its stiffness in a frozen matrix), so Newton refreshes it each time."""
+        touching = 0
+        if ti.static(self.has_contact):
+            touching = ti.cast(self.contact.m[r] > 0, ti.i32)
+        return touching
+
+    @ti.func
+    def _mask(self, r):
+        """Zero the rows of b that carry no force: prescribed beads, stuck in-plane DOFs."""
+        x, n_free, mode = ti.static(self.state.x, self.state.n_free, self.mode)
+        D, y_c = ti.static(self.model.dim, self.model.y_c)
+        for i in range(self.model.N):
+            for a in ti.static(range(D)):
+                if i >= n_free[r] or (a != 1 and mode[r, i] == STICK and x[r, i][1] < y_c):
+                    self.b[r, i * D + a] = 0.0
 
     @ti.func
     def _factor(self, r):
@@ -172,6 +204,13 @@ class BackwardEuler:
 
     @ti.func
     def _solve(self, r):
+        """b <- J^-1 b: the band's LU factors, then the contacts' correction."""
+        self._solve_band(r)
+        if ti.static(self.has_contact):
+            self.contact.correct(r, self.b)
+
+    @ti.func
+    def _solve_band(self, r):
         """b <- A^-1 b with the LU factors of _factor."""
         n, w = ti.static(self.model.N * self.model.dim, self.w)
         for k in range(n):
@@ -191,8 +230,8 @@ class BackwardEuler:
         converged = 0
         it = 0
         while it < self.max_newton and converged == 0:
-            if it % 4 == 0:                                # modified Newton: refresh every 4
-                self._jacobian(r, dt)
+            if it % 4 == 0 or self._in_contact(r):         # modified Newton: refresh every 4,
+                self._jacobian(r, dt)                      # every iteration while pairs touch
             self._residual(r, dt)
             self._solve(r)
             step = 0.0
@@ -262,6 +301,24 @@ class BackwardEuler:
                 mode[r, i] = new
                 self.visited[r, i] |= 1 << new
         return changed
+
+    @ti.func
+    def _leave_threshold(self, r):
+        """After a rejected step: the beads sliding on the threshold restart by the explicit
+        rule at the step's start (stick while |T~| <= mu N, else slip along T~). |T~| = mu N
+        is a constraint, not a rate: once the forces have drifted from it (a contact), it
+        asks for a finite jump however short the step, and the step size would collapse."""
+        x, mode = ti.static(self.state.x, self.mode)
+        eps, sig = ti.static(self.model.eps_LJ, self.model.sigma)
+        self._save_internal(r)
+        for i in range(self.state.n_free[r]):
+            if mode[r, i] == THRESHOLD:
+                t = self.f_int[r, i]
+                t[1] = 0.0
+                mode[r, i] = STICK
+                if t.norm() > self.state.mu[r] * lj_normal(x[r, i][1], eps, sig):
+                    mode[r, i] = SLIP
+                    self.slip_dir[r, i] = t / ti.max(t.norm(), 1e-300)
 
     @ti.func
     def _publish(self, r):
@@ -351,6 +408,7 @@ class BackwardEuler:
                     shrink = 0.25
                     if ok >= 1:
                         shrink = ti.max(0.2, 0.9 * ti.sqrt(tol / err))
+                    self._leave_threshold(r)
                     self.h[r] = dt * shrink
                     self.counts[r, 1] += 1
 
