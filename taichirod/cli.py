@@ -75,6 +75,16 @@ def _count(text: str) -> int:
     return int(text)
 
 
+def _positive(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = -1.0
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return value
+
+
 def _floats(text: str) -> tuple[float, ...]:
     try:
         values = tuple(float(v) for v in text.split(",") if v.strip())
@@ -90,7 +100,7 @@ def cmd_study(args) -> int:
     rows = coiling_study(args.out, heights=args.heights, L_over_Lg=args.L_over_Lg or (),
                          fed=args.fed, samples=args.samples, integrator=args.integrator,
                          progress=not args.quiet and sys.stderr.isatty(), jobs=args.jobs,
-                         beads_per_Lg=args.beads_per_Lg, mu=args.mu)
+                         beads_per_Lg=args.beads_per_Lg, mu=args.mu, k_ex_ratio=args.k_ex_ratio)
     for r in rows:
         print(f"{r['kind']}: H/L_g = {r['H_over_Lg']:.3g}, L/L_g = {r['L_over_Lg']:.3g}: "
               f"R/L_g = {r['R_over_Lg']:.3g}, loops {r['n_loops']:.2f}, "
@@ -253,6 +263,9 @@ def parser() -> argparse.ArgumentParser:
     st.add_argument("--fed", type=float, default=20.0, help="fed length / L_g (default 20)")
     st.add_argument("--beads-per-Lg", type=_count, default=8, help="resolution (default 8)")
     st.add_argument("--mu", type=float, default=0.2, help="static friction (default 0.2)")
+    st.add_argument("--k-ex-ratio", dest="k_ex_ratio", type=_positive, default=1.0,
+                    help="contact stiffness k_ex b0^2 / k_b (default 1, as the coiling scenes; "
+                    "stiffer contacts overlap less and shorten the AB2 step)")
     st.add_argument("--samples", type=_count, default=100, help="recorded instants per run (default 100)")
     st.add_argument("--integrator", choices=["ab2", "implicit"], default="ab2",
                     help="time integrator (default ab2)")

@@ -2,7 +2,8 @@
 
 Reads only the series (``.pvd`` + ``.vtu`` frames), never the simulation. The
 chain is drawn as a tube coloured by a point field, over the substrate (y <= 0),
-with a caption from the frame's field data (a feed's string not yet fed is left out). Rendering is off-screen (VTK's EGL
+with a caption from the frame's field data (t and eps_y, or the fed length of a feed, whose
+string not yet fed is left out). Rendering is off-screen (VTK's EGL
 render window); MP4 goes through the ffmpeg binary of imageio-ffmpeg, GIF
 through Pillow.
 """
@@ -70,7 +71,10 @@ def _drawn(mesh) -> int:
 
 
 def _caption(mesh, t: float) -> str:
-    eps = _field_value(mesh, "eps_y")
+    """t and eps_y, or for a feed t and the fed length."""
+    fed, eps = _field_value(mesh, "fed_length"), _field_value(mesh, "eps_y")
+    if fed is not None:
+        return f"t = {t:.4g}, fed {fed:.4g}"
     return f"t = {t:.4g}" + ("" if eps is None else f", eps_y = {eps:.4g}")
 
 

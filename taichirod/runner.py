@@ -43,6 +43,13 @@ def progress_label(scene):
     return lambda sim: f"eps_y {sim.state.eps_y:.3f}"
 
 
+def is_coiling(scene) -> bool:
+    """A scene of the gravity / coiling section (a feed, a 3D string, or gravity on): its
+    observables.csv gets the coiling columns (observers/coiling.py)."""
+    return (scene.protocol.kind == "feed" or scene.rod.dim == 3 or scene.gravity.L_over_Lg > 0
+            or any(g > 0 for g in scene.sweep.L_over_Lg or ()))
+
+
 def build_simulation(scene, observers=()) -> Simulation:
     """Allocate the fields of a scene's simulation; nothing is compiled or stepped yet."""
     model = from_scene(scene)
@@ -77,7 +84,7 @@ def run_scene(scene, out_dir, progress: bool = False, extra_observers=()) -> dic
     """Run a validated scene, writing its files into out_dir; returns the summary."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    coiling_scene = scene.protocol.kind == "feed" or scene.rod.dim == 3
+    coiling_scene = is_coiling(scene)
     extra = [(coiling.COLUMNS, coiling.coiling_rows)] if coiling_scene else []
     observers = [ObservablesCSV(out / "observables.csv", extra=extra), *extra_observers]
     if scene.output.vtk:

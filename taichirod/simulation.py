@@ -74,7 +74,8 @@ class Simulation:
         return Snapshot(t=st.t, eps_y=np.full(m.R, st.eps_y), x=x, v=v, force=f,
                         substrate=st.f_s.to_numpy(), friction=st.friction.to_numpy(),
                         curvature=curvature(x, m.b0), leg=leg, record=record,
-                        energy=energy, states=classify(x, m.delta_x), n_free=n_free)
+                        energy=energy, states=classify(x, m.delta_x), n_free=n_free,
+                        fed_length=self.fed_length if self.feed else None)
 
     def _compile(self) -> None:
         """JIT-compile every kernel a run launches (steps, snapshots, the field copies),

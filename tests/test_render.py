@@ -125,3 +125,14 @@ def test_feed_string_not_yet_fed_is_left_out(tmp_path):
         render_series(writer.pvd_path, out_png=tmp_path / f"{name}.png", window_size=SIZE)
     cut, fed = (np.asarray(Image.open(tmp_path / f"{n}.png").convert("RGB")) for n in ("cut", "fed"))
     assert np.array_equal(cut, fed)
+
+
+def test_caption_shows_eps_y_or_the_fed_length(tmp_path):
+    import pyvista as pv
+
+    from taichirod.render import _caption
+    writer = SeriesWriter(tmp_path)
+    push = writer.write(1.5, arc(), {}, {"eps_y": 0.125})
+    feed = writer.write(2.0, arc(), {}, {"eps_y": 0.9, "n_free": 10, "fed_length": 7.25})
+    assert _caption(pv.read(push), 1.5) == "t = 1.5, eps_y = 0.125"
+    assert _caption(pv.read(feed), 2.0) == "t = 2, fed 7.25"

@@ -48,7 +48,7 @@ def test_scene_runs_headless(path, tmp_path):
     assert rows and all(r["state"] in ("P", "PS", "CS") for r in rows)
     assert (out / "final.csv").exists() and (out / "summary.json").exists()
     scene = load_scene(path)
-    if scene.protocol.kind == "feed" or scene.rod.dim == 3:      # the coiling observables
+    if scene.protocol.kind == "feed" or scene.rod.dim == 3 or scene.gravity.L_over_Lg > 0:  # coiling columns
         assert {"contact_length", "n_loops", "coil_radius", "overlap_max"} <= set(rows[0])
     if scene.output.vtk:
         assert list(out.glob("series*.pvd"))

@@ -51,7 +51,7 @@ def test_observer_frames_read_back(tmp_path, shape):
     np.testing.assert_array_equal(m.point_data["contact"], snap.contact[0].astype(int))
     np.testing.assert_allclose(m.point_data["curvature"], snap.curvature[0])
     assert m.field_data["t"][0] == 0.5 and m.field_data["eps_y"][0] == pytest.approx(0.02)
-    assert m.field_data["rod"][0] == 0 and "n_free" not in m.field_data
+    assert m.field_data["rod"][0] == 0 and "n_free" not in m.field_data and "fed_length" not in m.field_data
 
     g = pv.read(path)
     assert g.n_points == n and g.n_cells == n - 1
@@ -111,9 +111,9 @@ def test_chosen_fields_and_no_frame_twice_at_one_time(tmp_path):
 
 
 def test_n_free_written_as_field_data(tmp_path):
-    """A snapshot that knows its free beads (a feed) stores n_free in every frame."""
+    """A snapshot of a feed stores its free beads and fed length in every frame."""
     obs = VTKObserver(tmp_path)
     snap = snapshot(arc()[None], t=0.0, eps_y=[0.0])
-    obs.sample(Snapshot(**{**snap.__dict__, "n_free": np.array([7])}))
+    obs.sample(Snapshot(**{**snap.__dict__, "n_free": np.array([7]), "fed_length": 2.5}))
     m = meshio.read(read_series(tmp_path / "series.pvd")[0][1])
-    assert m.field_data["n_free"][0] == 7
+    assert m.field_data["n_free"][0] == 7 and m.field_data["fed_length"][0] == 2.5

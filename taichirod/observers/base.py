@@ -33,6 +33,7 @@ class Snapshot:
     energy: np.ndarray | None = None   # [R] elastic energy U_st + U_b + U_ex [gamma u 2 b0]
     states: tuple = ()       # [R] P / PS / CS by the SM's rule
     n_free: np.ndarray | None = None   # [R] int: beads 0..n_free-1 free, the rest prescribed
+    fed_length: float | None = None    # a feed: the length of string below its clamp [2 b0]
 
     @property
     def n_rods(self) -> int:

@@ -113,7 +113,8 @@ class VTKObserver(Observer):
     with 0), ``contact`` [N] 0/1, ``friction`` [N] 0 free / 1 stick / 2 slip,
     ``curvature`` [N]; field data: ``t``, ``eps_y``, ``rod`` and ``n_free`` (beads
     0..n_free-1 are free; a feed's beads above n_free + 1 are the string not yet fed,
-    stacked above the clamp, which the renderer leaves out). A snapshot at the time of
+    stacked above the clamp, which the renderer leaves out), and for a feed ``fed_length``.
+    A snapshot at the time of
     the frame before (a record that falls on a movie frame) is not written twice.
     """
 
@@ -149,4 +150,6 @@ class VTKObserver(Observer):
             fields = {"eps_y": float(snap.eps_y[r]), "rod": r}
             if snap.n_free is not None:
                 fields["n_free"] = int(snap.n_free[r])
+            if snap.fed_length is not None:
+                fields["fed_length"] = float(snap.fed_length)
             writer.write(snap.t, snap.x[r], {name: data[name] for name in self.fields}, fields)
