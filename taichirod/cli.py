@@ -270,7 +270,7 @@ def parser() -> argparse.ArgumentParser:
     st.add_argument("--integrator", choices=["ab2", "implicit"], default="ab2",
                     help="time integrator (default ab2)")
     st.add_argument("--jobs", type=_count, default=1, help="feeds run at once, one process and "
-                    "core each (default 1; above 1 without progress bars)")
+                    "core each (default 1; above 1 a line per finished feed, no progress bars)")
     st.add_argument("--quiet", action="store_true", help="no progress bar")
     st.set_defaults(func=cmd_study)
     return top

@@ -12,8 +12,9 @@ from __future__ import annotations
 
 import csv
 import multiprocessing
+import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from functools import partial
 from pathlib import Path
 
@@ -30,6 +31,9 @@ at the bead scale (the paper's ratio, 0.0056, lets beads pass through each other
 A coil stack collapsing under its weight then interpenetrates by 5.8% of sigma at most (9.6%
 at 0.5; tests/test_hard_cases.py); the stability bound grows by 2 z k_ex (z = 6 in 2D, 12 in
 3D), in 3D by 24 k_b / b0^2, about the bound of stretch and bend (26 k_b / b0^2)."""
+
+STEADY_LOOPS = 2
+"""A coil counts as steady in the plot once its contact points wind this many times."""
 
 COLUMNS = ["kind", "H_over_Lg", "L_over_Lg", "R_over_Lg", "n_loops", "contact_over_Lg",
            "overlap_over_sigma", "steps", "wall_s"]
@@ -109,8 +113,8 @@ def coiling_study(out_dir, heights=(1.0, 2.0, 4.0), L_over_Lg=(), fed: float = 2
 
     Returns the rows. Either sweep may be empty. Runs take ~fed L_g / (u dt) steps each: use
     a small ``fed`` or a coarse beads_per_Lg for a quick look. jobs > 1 runs the feeds in that
-    many processes at once (one core each; Taichi does not spread one run over cores), without
-    progress bars.
+    many processes at once (one core each; Taichi does not spread one run over cores); with
+    progress, a line on stderr as each ends instead of the progress bars.
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -118,7 +122,12 @@ def coiling_study(out_dir, heights=(1.0, 2.0, 4.0), L_over_Lg=(), fed: float = 2
     if jobs > 1 and len(heights) > 1:
         context = multiprocessing.get_context("spawn")   # a fresh Taichi runtime per process
         with ProcessPoolExecutor(min(jobs, len(heights)), mp_context=context) as pool:
-            rows = list(pool.map(run, heights))
+            futures = {pool.submit(run, h): h for h in heights}
+            for k, done in enumerate(as_completed(futures), 1):
+                if progress:
+                    print(f"feed from H/L_g = {futures[done]:g} done ({k}/{len(heights)})",
+                          file=sys.stderr, flush=True)
+            rows = [f.result() for f in futures]           # in the order of heights
     else:
         rows = [run(h, progress=progress) for h in heights]
     if len(L_over_Lg):
@@ -137,18 +146,28 @@ def write_csv(path: Path, rows: list[dict]) -> None:
 
 
 def plot(rows: list[dict], path: Path) -> None:
+    """R / L_g against H / L_g (feeds) and against L / L_g (pushes), one panel per sweep that
+    has rows; open markers: runs with fewer than STEADY_LOOPS loops (no steady coil yet)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.6), constrained_layout=True)
-    for ax, kind, key, label in ((axes[0], "feed", "H_over_Lg", "feeding height $H/L_g$"),
-                                 (axes[1], "push", "L_over_Lg", "$L/L_g$ (pushed, $\\epsilon_y$ fixed)")):
-        pts = sorted((r[key], r["R_over_Lg"]) for r in rows if r["kind"] == kind)
-        if pts:
-            ax.plot(*zip(*pts), "o-")
+    panels = [(kind, key, label) for kind, key, label in
+              (("feed", "H_over_Lg", "feeding height $H/L_g$"),
+               ("push", "L_over_Lg", "$L/L_g$ (pushed, $\\epsilon_y$ fixed)"))
+              if any(r["kind"] == kind for r in rows)]
+    fig, axes = plt.subplots(1, max(1, len(panels)), figsize=(4.6 * max(1, len(panels)), 3.6),
+                             constrained_layout=True, squeeze=False)
+    for ax, (kind, key, label) in zip(axes[0], panels):
+        pts = sorted((r[key], r["R_over_Lg"], r["n_loops"]) for r in rows if r["kind"] == kind)
+        x, R, loops = (np.array(v, dtype=float) for v in zip(*pts))
+        ax.plot(x, R, "-", color="C0")
+        steady = loops >= STEADY_LOOPS
+        ax.plot(x[steady], R[steady], "o", color="C0", label=f">= {STEADY_LOOPS} loops")
+        ax.plot(x[~steady], R[~steady], "o", mfc="white", color="C0", label=f"< {STEADY_LOOPS} loops")
         ax.set_xlabel(label)
         ax.set_ylabel("coil radius $R/L_g$")
         ax.set_title(kind)
+        ax.legend(frameon=False)
     fig.savefig(path, dpi=120)
     plt.close(fig)
