@@ -9,8 +9,9 @@ stuck bead keeps its in-plane position while |T~| <= mu N, a slipping one feels
 -mu_k N T~/|T~| while |T~| > mu N; the step is re-solved until the set is consistent. Where
 neither holds (stuck, |T~| > mu N; slipping, |T~| <= mu N: the explicit rule chatters), the
 bead slides on the threshold, |T~| = mu N, the limit of that chatter (a Filippov sliding mode),
-for the rest of the step. A set still inconsistent after 8 passes is taken as it is once
-dt <= 1e-4 dt_cap (~1e-6, ten AB2 steps): the explicit rule chatters on that scale too.
+for the rest of the step (after a rejected step those beads restart by the explicit rule). A set
+still inconsistent after 8 passes is taken as it is once dt <= CHATTER dt_cap (8.5e-5 for the
+paper's chain, ~400 AB2 steps): the explicit rule chatters on that scale too.
 Step size: the local error e = |r_{n+1} - r_n - dt v_n| / 2 (v_n the last step's velocity)
 is held below tol L, and dt <= dt_cap keeps the buckling modes growing, not damped.
 """
