@@ -10,8 +10,8 @@ prescribed beads), far off the chain's band. With A the banded part (its LU in p
     (A + U V^T)^-1 b = y - Z (I + V^T Z)^-1 V^T y,   y = A^-1 b,  Z = A^-1 U,
 
 m banded solves and one dense m x m LU (partial pivoting) per Jacobian, m the pairs in
-contact. Pairs beyond the capacity are left out of the matrix (counted in ``dropped``): Newton
-still converges to the same solution, more slowly.
+contact. Pairs beyond the capacity are left out of the matrix (counted in ``dropped``); the
+residual keeps them, so a converged Newton iteration still solves the same step.
 """
 import taichi as ti
 
