@@ -16,6 +16,7 @@ Step size: the local error e = |r_{n+1} - r_n - dt v_n| / 2 (v_n the last step's
 is held below tol L, and dt <= dt_cap keeps the buckling modes growing, not damped.
 """
 import math
+from enum import IntEnum
 
 import taichi as ti
 
@@ -30,6 +31,21 @@ CHATTER = 1e-2   # an inconsistent friction set is taken at dt <= CHATTER dt_cap
 NEWTON_TOL = 1e-8  # Newton stops when no bead moves more than this [b0]
 SET_TOL = 1e-9     # slack of the friction-set checks: relative on mu N, absolute on v [u]
 QUANTUM = 1e-5   # the time unit in which the simulation loop hands out durations [2 b0 / u]
+
+
+class Count(IntEnum):
+    """What the step control did, per rod (``BackwardEuler.stats()``, by these names)."""
+    ACCEPTED = 0
+    REJECTED_ERROR = 1        # the local error estimate was above tol L
+    REJECTED_NEWTON = 2       # Newton did not converge (or put a bead into the wall)
+    REJECTED_FRICTION = 3     # the friction set did not settle in 8 passes
+    REJECTED_UNSTABLE = 10    # dt > 1 / (the growth rate of an unstable mode): see _advance
+    NEWTON = 4                # Newton iterations, all attempts
+    PASSES = 5                # friction-set passes, all attempts
+    CHATTER = 6               # accepted with an unsettled set at dt <= CHATTER dt_cap
+    TRUNCATED = 7             # accepted steps cut short by the end of an advance window
+    ERROR_AT_SUBSTRATE = 8    # REJECTED_ERROR whose worst bead touches the substrate
+    ERROR_AT_FEED = 9         # REJECTED_ERROR whose worst bead is one of the 3 newest free
 
 
 @ti.data_oriented
@@ -55,8 +71,9 @@ class BackwardEuler:
         self.mode = ti.field(ti.i32, shape=(R, N))          # FREE / STICK / SLIP / THRESHOLD
         self.visited = ti.field(ti.i32, shape=(R, N))       # bit mask of the modes tried this step
         self.stalled = ti.field(ti.i32, shape=R)            # 1: the step size collapsed
+        self.negative = ti.field(ti.i32, shape=R)           # non-positive pivots of the last band LU
         self.h = ti.field(ti.f64, shape=R)                  # the next step size per rod
-        self.counts = ti.field(ti.i64, shape=(R, 4))        # accepted, rejected, Newton its, chatter
+        self.counts = ti.field(ti.i64, shape=(R, len(Count)))  # by Count
         internal = [n for n in model.terms.names() if n != "substrate"]
         self._internal, _ = build_forces(model, state, internal)
         self._local, _ = build_forces(model, state, ["stretch", "bend"])
@@ -75,11 +92,15 @@ class BackwardEuler:
         return QUANTUM
 
     def stats(self) -> dict:
+        """Per rod: every Count by its lower-case name, ``rejected`` (their sum) and
+        ``contact_pairs_dropped``."""
         c = self.counts.to_numpy()
-        return {"accepted": c[:, 0].tolist(), "rejected": c[:, 1].tolist(),
-                "newton": c[:, 2].tolist(), "chatter": c[:, 3].tolist(),
-                "contact_pairs_dropped": (self.contact.dropped.to_numpy().tolist()
-                                          if self.has_contact else [0] * self.model.R)}
+        out = {k.name.lower(): c[:, k].tolist() for k in Count}
+        out["rejected"] = (c[:, Count.REJECTED_ERROR] + c[:, Count.REJECTED_NEWTON]
+                           + c[:, Count.REJECTED_FRICTION] + c[:, Count.REJECTED_UNSTABLE]).tolist()
+        out["contact_pairs_dropped"] = (self.contact.dropped.to_numpy().tolist()
+                                        if self.has_contact else [0] * self.model.R)
+        return out
 
     # ------------------------------------------------------------------ kernels
     @ti.func
@@ -194,8 +215,11 @@ class BackwardEuler:
     def _factor(self, r):
         """Banded LU without pivoting, in place (the multipliers below the diagonal)."""
         n, w = ti.static(self.model.N * self.model.dim, self.w)
+        self.negative[r] = 0
         for k in range(n):
             piv = self.A[r, k, w]
+            if piv <= 0.0:
+                self.negative[r] += 1
             for i in range(k + 1, ti.min(k + w + 1, n)):
                 l = self.A[r, i, k - i + w] / piv
                 self.A[r, i, k - i + w] = l
@@ -249,7 +273,7 @@ class BackwardEuler:
                 it = self.max_newton                       # give up: the step is rejected
             elif step <= NEWTON_TOL * b0:
                 converged = 1
-        self.counts[r, 2] += it
+        self.counts[r, Count.NEWTON] += it
         return converged
 
     @ti.func
@@ -302,6 +326,33 @@ class BackwardEuler:
                 mode[r, i] = new
                 self.visited[r, i] |= 1 << new
         return changed
+
+    @ti.func
+    def _error(self, r, dt):
+        """The local error of the step and its worst bead: e = (I - dt J)^-1 (x - x_n - dt v_n) / 2
+        with the Newton matrix's factors, the stiff-filtered estimate of backward Euler
+        (Hairer & Wanner, Solving ODEs II, IV.8): the fast relaxations, damped by 1 / (1 + dt
+        lambda), are solved, not truncated. Beads whose friction mode changed are left out: a
+        stick-slip switch or a touchdown is an event (a kink), not a truncation error."""
+        x, v, n_free = ti.static(self.state.x, self.state.v, self.state.n_free)
+        D, gamma = ti.static(self.model.dim, self.model.gamma)
+        for i in range(self.model.N):
+            for a in ti.static(range(D)):
+                self.b[r, i * D + a] = 0.5 * gamma / dt * (x[r, i][a] - self.xn[r, i][a] - dt * v[r, i][a])
+                if a != 1 and self.mode[r, i] == THRESHOLD and x[r, i][1] < self.model.y_c:
+                    self.b[r, i * D + a] = 0.0             # a constraint row: no rate
+        self._mask(r)
+        self._solve(r)
+        err, worst = 0.0, 0
+        for i in range(n_free[r]):
+            tried = self.visited[r, i] & 0xFF
+            e_i = 0.0
+            if tried & (tried - 1) == 0:
+                for a in ti.static(range(D)):
+                    e_i += self.b[r, i * D + a] ** 2
+            if e_i > err * err:
+                err, worst = ti.sqrt(e_i), i
+        return err, worst
 
     @ti.func
     def _leave_threshold(self, r):
@@ -363,7 +414,7 @@ class BackwardEuler:
     @ti.kernel
     def _advance(self, duration: ti.f64, clamp_v: ti.f64):
         x, v, n_free = ti.static(self.state.x, self.state.v, self.state.n_free)
-        N, D, L = ti.static(self.model.N, self.model.dim, self.model.L)
+        N, L, y_c = ti.static(self.model.N, self.model.L, self.model.y_c)
         tol, cap = self.tol * L, self.dt_cap
         for r in range(x.shape[0]):
             t = 0.0
@@ -377,18 +428,24 @@ class BackwardEuler:
                     else:
                         x[r, i] += dt * v[r, i]             # predictor: the last velocity
                 ok = 0                                     # 1 consistent, 2 chatter, 0 failed
+                failed = Count.REJECTED_FRICTION
                 passes = 0
                 while passes < 8 and ok == 0:
                     if self._newton(r, dt) == 0:
+                        failed = Count.REJECTED_NEWTON
                         passes = 8
                     elif self._update_set(r, dt) == 0:
                         ok = 1
                     elif passes == 7 and dt <= CHATTER * cap and self._newton(r, dt) == 1:
                         ok = 2                             # solved with the last set
                     passes += 1
-                err = 0.0
-                for i in range(n_free[r]):
-                    err = ti.max(err, 0.5 * (x[r, i] - self.xn[r, i] - dt * v[r, i]).norm())
+                self.counts[r, Count.PASSES] += passes
+                err, worst = 0.0, 0
+                if ok >= 1:
+                    err, worst = self._error(r, dt)
+                if ok >= 1 and self.negative[r] > 0:      # an unstable mode (buckling) grows
+                    ok = 0                                 # at a rate above 1 / dt: backward
+                    failed = Count.REJECTED_UNSTABLE       # Euler would damp it (1 / |1 - lambda dt|)
                 if dt < 1e-12 * cap:                       # the step size collapsed
                     self.stalled[r] = 1
                     t = duration
@@ -399,24 +456,31 @@ class BackwardEuler:
                     grow = 4.0
                     if err > 0.0:
                         grow = ti.min(4.0, 0.9 * ti.sqrt(tol / err))
+                    if dt < self.h[r]:
+                        self.counts[r, Count.TRUNCATED] += 1
                     self.h[r] = ti.min(cap, ti.max(self.h[r], dt) * ti.max(grow, 0.2))
-                    self.counts[r, 0] += 1
+                    self.counts[r, Count.ACCEPTED] += 1
                     if ok == 2:
-                        self.counts[r, 3] += 1
+                        self.counts[r, Count.CHATTER] += 1
                 else:
-                    for i in range(N):
-                        x[r, i] = self.xn[r, i]
                     shrink = 0.25
                     if ok >= 1:
                         shrink = ti.max(0.2, 0.9 * ti.sqrt(tol / err))
+                        failed = Count.REJECTED_ERROR
+                        if self.xn[r, worst][1] < y_c or x[r, worst][1] < y_c:
+                            self.counts[r, Count.ERROR_AT_SUBSTRATE] += 1
+                        if worst >= n_free[r] - 3:
+                            self.counts[r, Count.ERROR_AT_FEED] += 1
+                    self.counts[r, failed] += 1
+                    for i in range(N):
+                        x[r, i] = self.xn[r, i]
                     self._leave_threshold(r)
                     self.h[r] = dt * shrink
-                    self.counts[r, 1] += 1
 
     def advance(self, n_steps: int, dt: float, clamp_v: float) -> None:
         """Advance the simulated time n_steps * dt (dt: the loop's time quantum) adaptively."""
         st = self.state
-        before = int(self.counts.to_numpy()[:, 0].max())
+        before = int(self.counts.to_numpy()[:, Count.ACCEPTED].max())
         self._advance(n_steps * dt, clamp_v)
         stalled = self.stalled.to_numpy().nonzero()[0]
         if len(stalled):
@@ -426,5 +490,5 @@ class BackwardEuler:
         if n_steps > 0:
             st.history = True
             st.t += n_steps * dt
-            st.steps += int(self.counts.to_numpy()[:, 0].max()) - before
+            st.steps += int(self.counts.to_numpy()[:, Count.ACCEPTED].max()) - before
             st.clamp_drop -= clamp_v * dt * n_steps
