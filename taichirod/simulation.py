@@ -34,6 +34,7 @@ class Simulation:
         if self.feed:
             self.state.set_positions(self.feed.positions)
             self.state.n_free.fill(self.feed.n_free)
+            self.state.release_y.fill(self.feed.height)
             self.state.clamp_drop = 0.0
         self.integrator = make_integrator(integrator, model, self.state, **(integrator_options or {}))
         self.dt = self.integrator.default_dt() if dt is None else dt
@@ -43,8 +44,6 @@ class Simulation:
         self.observers = list(observers)
         self.chunk = chunk
         self.frame_steps = None if frame_every is None else max(1, int(round(frame_every / self.dt)))
-        # a fed bead moves < b0 / 20 between two release checks
-        self.feed_chunk = max(1, int(0.05 * model.b0 / (model.u * self.dt)))
         self._elastic = Probe(model, self.state, [n for n in model.terms.names()
                                                    if n in ("stretch", "bend", "excluded_volume")])
         self.compile_s = 0.0
@@ -107,8 +106,6 @@ class Simulation:
                     k = min(n, self.chunk)
                     if self.frame_steps:
                         k = min(k, self.frame_steps - done % self.frame_steps)
-                    if self.feed and seg.clamp_v != 0.0:
-                        k = min(k, self.feed_chunk)
                     t0 = time.perf_counter()
                     self.integrator.advance(k, self.dt, seg.clamp_v)
                     ti.sync()
@@ -116,8 +113,6 @@ class Simulation:
                     n -= k
                     done += k
                     self._check_finite()
-                    if self.feed:
-                        self._release()
                     bar.update(self.state.t, label(self))
                     if self.frame_steps and done % self.frame_steps == 0:
                         self._emit(self.snapshot(seg.leg, record=False))
@@ -139,15 +134,6 @@ class Simulation:
     def _pin(self, pinned: bool) -> None:
         mu = np.full(self.model.R, np.inf) if pinned else np.asarray(self.model.mu, dtype=float)
         self.state.mu.from_numpy(mu)
-
-    def _release(self) -> None:
-        """Free the prescribed beads that have passed below the feed's clamp point H."""
-        y = self.state.x.to_numpy()[0, :, 1]             # every rod is fed alike
-        n = n0 = int(self.state.n_free.to_numpy()[0])
-        while n < self.model.N - 2 and y[n] < self.feed.height:
-            n += 1
-        if n > n0:
-            self.state.n_free.fill(n)
 
     def _check_finite(self) -> None:
         if not np.isfinite(self.state.x.to_numpy()).all():

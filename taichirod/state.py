@@ -25,6 +25,8 @@ class State:
         self.friction = ti.field(ti.i32, shape=(R, N))  # FREE / STICK / SLIP
         self.n_free = ti.field(ti.i32, shape=R)      # beads 0..n_free-1 are free, the rest prescribed
         self.n_free.fill(N - 2)                      # push: the two clamp beads N-2, N-1
+        self.release_y = ti.field(ti.f64, shape=R)   # a prescribed bead below it is freed (the feed's H)
+        self.release_y.fill(-np.inf)                 # push: never
         self.mu = ti.field(ti.f64, shape=R)          # static friction coefficient
         self.mu_k = ti.field(ti.f64, shape=R)        # kinetic friction coefficient
         self.mg = ti.field(ti.f64, shape=R)          # weight of a bead [gamma u]
@@ -35,6 +37,18 @@ class State:
         self.steps = 0                               # time steps taken
         self.clamp_drop = model.eps_start * model.L  # distance the clamp has moved down [2 b0]
         self.set_positions(model.initial_positions())
+
+    @ti.func
+    def release(self, r, clamp_v):
+        """Free the prescribed beads of rod r that have passed below release_y (a feed's clamp
+        point H; never the clamp pair): at each time step, so a freed bead starts at H, moving
+        at its prescribed velocity clamp_v along y."""
+        n = self.n_free[r]
+        while n < self.model.N - 2 and self.x[r, n][1] < self.release_y[r]:
+            self.v[r, n] = ti.Vector.zero(ti.f64, self.model.dim)
+            self.v[r, n][1] = clamp_v
+            n += 1
+        self.n_free[r] = n
 
     def set_positions(self, x: np.ndarray) -> None:
         """Load [R, N, D] positions and forget the force history."""

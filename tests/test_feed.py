@@ -1,6 +1,7 @@
 """The feed (protocols.make_feed): the prescribed beads k >= n_free move down the vertical line
 at u, y_k(t) = H + (k - n_hang + 1/2) b0 - u t, a bead is freed once y_k < H, so the clamp
-stays at H (its lowest bead in [H - u dt chunk, H + b0)) and the fed length grows at u:
+stays at H (its lowest bead in [H - u dt, H + b0), dt the longest time step) and the fed length
+grows at u:
 fed_length(t) = (n_hang - 1/2) b0 + u t."""
 import numpy as np
 import pytest
@@ -22,15 +23,15 @@ class Trace(Observer):
                           snap.x[0].copy(), snap.v[0].copy()))
 
 
-@pytest.mark.parametrize("dim", [2, 3])
-def test_feed_grows_at_u_with_the_clamp_at_H(dim):
+@pytest.mark.parametrize("dim,integrator", [(2, "ab2"), (3, "ab2"), (3, "implicit")])
+def test_feed_grows_at_u_with_the_clamp_at_H(dim, integrator):
     model = coil_model(fed=3.0, beads_per_Lg=4, dim=dim)            # N = 14, b0 = 1, L_g = 4
     H, n_hang, b0, u = 6.0, 3, model.b0, model.u
     feed = make_feed(model, H, model.L, n_hang=n_hang, samples=8)
     trace = Trace()
-    sim = Simulation(model, feed, observers=[trace])
-    assert sim.feed_chunk * u * sim.dt <= 0.05 * b0                  # < b0/20 between checks
+    sim = Simulation(model, feed, integrator=integrator, observers=[trace])
     sim.run()
+    dt = sim.dt if integrator == "ab2" else sim.integrator.max_step   # the longest step taken
     assert len(trace.rows) == 8
     k = np.arange(model.N)
     for t, fed, n_free, x, v in trace.rows:
@@ -40,7 +41,7 @@ def test_feed_grows_at_u_with_the_clamp_at_H(dim):
         held = k >= n_free
         np.testing.assert_allclose(x[held, 1], y_k[held], rtol=0, atol=1e-9)
         assert np.all(x[held][:, [a for a in range(dim) if a != 1]] == 0.0)   # on the vertical line
-        assert H - 8 * u * sim.dt <= x[n_free, 1] < H + b0           # the clamp stays at H (to
+        assert H - u * dt - 8 * u * sim.dt <= x[n_free, 1] < H + b0  # the clamp stays at H (to
                                                                      # the segments' rounding)
         assert np.all(v[held] == 0.0) and np.abs(v[:n_free]).max() > 0.0    # released beads are free
     assert abs(trace.rows[-1][1] - model.L) <= 8 * u * sim.dt         # fed to the whole string,
@@ -53,3 +54,27 @@ def test_feed_rejects_a_bad_height_or_length():
         make_feed(model, 1.0, model.L)                               # the tip would start in the wall
     with pytest.raises(ValueError, match="^protocol.fed_length"):
         make_feed(model, 6.0, model.L + 1.0)                         # longer than (N - 2) b0
+
+
+def test_implicit_feed_lays_the_string_as_ab2_does():
+    # A 3D string fed from H = 3 L_g to 6 L_g (4 beads per L_g, b0 = 1): it lands on its tip,
+    # buckles and lays a line. Backward Euler damps a mode growing at a rate lambda by
+    # 1 / |1 - lambda dt|, so with steps above 1 / lambda the string would stand compressed on
+    # its tip (it did: 1 bead in contact against AB2's 11); steps whose Newton matrix has a
+    # negative pivot (an unstable mode faster than 1 / dt) are rejected. Reference: AB2 at
+    # the same resolution (its error O(dt^2), dt 400x below the implicit steps).
+    runs = {}
+    for integrator in ("ab2", "implicit"):
+        model = coil_model(fed=6.0, beads_per_Lg=4, k_ex_ratio=3.0)
+        trace = Trace()
+        sim = Simulation(model, make_feed(model, 12.0, model.L, samples=12), integrator=integrator,
+                         observers=[trace], integrator_options={"tol": 1e-4} if integrator == "implicit" else None)
+        sim.run()
+        runs[integrator] = trace.rows
+    touching = {k: [np.count_nonzero(x[:, 1] < model.y_c) for *_, x, _ in rows] for k, rows in runs.items()}
+    assert touching["ab2"][-1] >= 8                                   # the line is laid
+    np.testing.assert_allclose(touching["implicit"], touching["ab2"], atol=1)   # within a bead
+    xa, xi = runs["ab2"][-1][3], runs["implicit"][-1][3]
+    axis = lambda x: np.hypot(x[:, 0], x[:, 2])                       # noqa: E731 (random azimuth)
+    np.testing.assert_allclose(axis(xi), axis(xa), atol=0.25 * model.b0)
+    np.testing.assert_allclose(xi[:, 1], xa[:, 1], atol=0.1 * model.b0)

@@ -46,6 +46,7 @@ class AdamsBashforth2:
                         v[r, i] = vi
                     else:                          # prescribed: the clamp (or the feeder)
                         x[r, i][1] += dt * clamp_v
+                self.state.release(r, clamp_v)
 
     def publish_forces(self) -> None:
         """Fill state.f, f_s and friction for the observers: the explicit rule at the current state."""

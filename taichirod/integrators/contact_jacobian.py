@@ -36,6 +36,7 @@ class ContactJacobian:
         self.p_j = ti.field(ti.i32, shape=(R, M))
         self.n = ti.field(ti.types.vector(D, ti.f64), shape=(R, M))   # contact normals
         self.m = ti.field(ti.i32, shape=R)                             # pairs in the matrix
+        self.sig = ti.field(ti.i64, shape=R)                           # _signature at the collect
         self.dropped = ti.field(ti.i32, shape=R)                       # most pairs left out
         self.Z = ti.field(ti.f64, shape=(R, M, N * D))                 # A^-1 u_p
         self.S = ti.field(ti.f64, shape=(R, M, M))                     # LU of I + V^T Z
@@ -43,16 +44,41 @@ class ContactJacobian:
         self.w = ti.field(ti.f64, shape=(R, M))
 
     @ti.func
-    def collect(self, r, nf) -> ti.i32:
-        """The pairs in contact with at least one free bead; returns their number m."""
+    def _touching(self, r, nf, k) -> ti.i32:
+        """1 if listed pair k is in contact and has a free bead."""
         x, d0 = ti.static(self.state.x, 2.0 * self.model.sigma)
+        i, j = self.nl.pair_i[r, k], self.nl.pair_j[r, k]
+        return ti.cast((i < nf or j < nf) and (x[r, i] - x[r, j]).norm_sqr() < d0 * d0, ti.i32)
+
+    @ti.func
+    def _signature(self, r, nf) -> ti.i64:
+        """A checksum of the set of pairs in contact (their count and indices)."""
         nl = self.nl
         nl.update(r)
+        sig = ti.cast(0, ti.i64)
+        for k in range(nl.n_pairs[r]):
+            if self._touching(r, nf, k):
+                i, j = nl.pair_i[r, k], nl.pair_j[r, k]
+                h = ti.cast(1 + i * self.model.N + j, ti.i64)
+                sig += h * h * ti.i64(2654435761) + h
+        return sig
+
+    @ti.func
+    def changed(self, r, nf) -> ti.i32:
+        """1 if the pairs in contact are no longer those of the last collect."""
+        return ti.cast(self._signature(r, nf) != self.sig[r], ti.i32)
+
+    @ti.func
+    def collect(self, r, nf) -> ti.i32:
+        """The pairs in contact with at least one free bead; returns their number m."""
+        x = ti.static(self.state.x)
+        nl = self.nl
+        self.sig[r] = self._signature(r, nf)
         m = 0
         for k in range(nl.n_pairs[r]):
-            i, j = nl.pair_i[r, k], nl.pair_j[r, k]
-            d = x[r, i] - x[r, j]
-            if (i < nf or j < nf) and d.norm_sqr() < d0 * d0:
+            if self._touching(r, nf, k):
+                i, j = nl.pair_i[r, k], nl.pair_j[r, k]
+                d = x[r, i] - x[r, j]
                 if m < self.capacity:
                     self.p_i[r, m], self.p_j[r, m] = i, j
                     self.n[r, m] = d / d.norm()

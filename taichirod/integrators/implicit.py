@@ -72,6 +72,8 @@ class BackwardEuler:
         self.visited = ti.field(ti.i32, shape=(R, N))       # bit mask of the modes tried this step
         self.stalled = ti.field(ti.i32, shape=R)            # 1: the step size collapsed
         self.negative = ti.field(ti.i32, shape=R)           # non-positive pivots of the last band LU
+        self.longest = ti.field(ti.f64, shape=R)            # the longest step accepted
+        self.cut = ti.field(ti.i32, shape=R)                # 1: the last attempt was rejected
         self.h = ti.field(ti.f64, shape=R)                  # the next step size per rod
         self.counts = ti.field(ti.i64, shape=(R, len(Count)))  # by Count
         internal = [n for n in model.terms.names() if n != "substrate"]
@@ -90,6 +92,11 @@ class BackwardEuler:
 
     def default_dt(self) -> float:
         return QUANTUM
+
+    @property
+    def max_step(self) -> float:
+        """The longest time step accepted so far, over the rods [2 b0 / u]."""
+        return float(self.longest.to_numpy().max())
 
     def stats(self) -> dict:
         """Per rod: every Count by its lower-case name, ``rejected`` (their sum) and
@@ -193,13 +200,14 @@ class BackwardEuler:
             self.contact.factor(r)
 
     @ti.func
-    def _in_contact(self, r) -> ti.i32:
-        """1 if the last Jacobian held contact pairs: their set is not smooth (a pair that
-        separates keeps its stiffness in a frozen matrix), so Newton refreshes it each time."""
-        touching = 0
+    def _contacts_changed(self, r) -> ti.i32:
+        """1 if the pairs in contact differ from those in the last Jacobian: their set is not
+        smooth (a pair that separates keeps its stiffness in a frozen matrix, one that closes is
+        missing), so Newton refreshes the matrix then."""
+        changed = 0
         if ti.static(self.has_contact):
-            touching = ti.cast(self.contact.m[r] > 0, ti.i32)
-        return touching
+            changed = self.contact.changed(r, self.state.n_free[r])
+        return changed
 
     @ti.func
     def _mask(self, r):
@@ -255,8 +263,8 @@ class BackwardEuler:
         converged = 0
         it = 0
         while it < self.max_newton and converged == 0:
-            if it % 4 == 0 or self._in_contact(r):         # modified Newton: refresh every 4,
-                self._jacobian(r, dt)                      # every iteration while pairs touch
+            if it % 4 == 0 or self._contacts_changed(r):   # modified Newton: refresh every 4,
+                self._jacobian(r, dt)                      # and when the contact pairs change
             self._residual(r, dt)
             self._solve(r)
             step = 0.0
@@ -453,9 +461,14 @@ class BackwardEuler:
                     t += dt
                     for i in range(n_free[r]):
                         v[r, i] = (x[r, i] - self.xn[r, i]) / dt
+                    self.state.release(r, clamp_v)
+                    self.longest[r] = ti.max(self.longest[r], dt)
                     grow = 4.0
                     if err > 0.0:
                         grow = ti.min(4.0, 0.9 * ti.sqrt(tol / err))
+                    if self.cut[r] != 0:                   # the step after a rejection: no growth
+                        grow = ti.min(grow, 1.0)
+                        self.cut[r] = 0
                     if dt < self.h[r]:
                         self.counts[r, Count.TRUNCATED] += 1
                     self.h[r] = ti.min(cap, ti.max(self.h[r], dt) * ti.max(grow, 0.2))
@@ -464,7 +477,9 @@ class BackwardEuler:
                         self.counts[r, Count.CHATTER] += 1
                 else:
                     shrink = 0.25
-                    if ok >= 1:
+                    if failed == Count.REJECTED_UNSTABLE:
+                        shrink = 0.5
+                    elif ok >= 1:
                         shrink = ti.max(0.2, 0.9 * ti.sqrt(tol / err))
                         failed = Count.REJECTED_ERROR
                         if self.xn[r, worst][1] < y_c or x[r, worst][1] < y_c:
@@ -472,6 +487,7 @@ class BackwardEuler:
                         if worst >= n_free[r] - 3:
                             self.counts[r, Count.ERROR_AT_FEED] += 1
                     self.counts[r, failed] += 1
+                    self.cut[r] = 1
                     for i in range(N):
                         x[r, i] = self.xn[r, i]
                     self._leave_threshold(r)
