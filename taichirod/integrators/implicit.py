@@ -12,8 +12,11 @@ bead slides on the threshold, |T~| = mu N, the limit of that chatter (a Filippov
 for the rest of the step (after a rejected step those beads restart by the explicit rule). A set
 still inconsistent after 8 passes is taken as it is once dt <= CHATTER dt_cap (8.5e-5 for the
 paper's chain, ~400 AB2 steps): the explicit rule chatters on that scale too.
-Step size: the local error e = |r_{n+1} - r_n - dt v_n| / 2 (v_n the last step's velocity)
-is held below tol L, and dt <= dt_cap keeps the buckling modes growing, not damped.
+Step size: the local error e = (I - dt J)^-1 (r_{n+1} - r_n - dt v_n) / 2 (v_n the last
+step's velocity; the stiff filter, see _error) is held below tol L; a step whose Newton matrix
+has a non-positive pivot (an unstable mode faster than 1/dt, which backward Euler would damp)
+is rejected, and dt <= dt_cap keeps the slower buckling modes growing. ``stats()`` counts every
+outcome by its ``Count`` name.
 """
 import math
 from enum import IntEnum
