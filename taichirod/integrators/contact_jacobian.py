@@ -36,7 +36,7 @@ class ContactJacobian:
         self.p_j = ti.field(ti.i32, shape=(R, M))
         self.n = ti.field(ti.types.vector(D, ti.f64), shape=(R, M))   # contact normals
         self.m = ti.field(ti.i32, shape=R)                             # pairs in the matrix
-        self.sig = ti.field(ti.i64, shape=R)                           # _signature at the collect
+        self.sig = ti.field(ti.i64, shape=R)                           # checksum of the pairs at the collect
         self.dropped = ti.field(ti.i32, shape=R)                       # most pairs left out
         self.Z = ti.field(ti.f64, shape=(R, M, N * D))                 # A^-1 u_p
         self.S = ti.field(ti.f64, shape=(R, M, M))                     # LU of I + V^T Z
@@ -51,38 +51,40 @@ class ContactJacobian:
         return ti.cast((i < nf or j < nf) and (x[r, i] - x[r, j]).norm_sqr() < d0 * d0, ti.i32)
 
     @ti.func
-    def _signature(self, r, nf) -> ti.i64:
-        """A checksum of the set of pairs in contact (their count and indices)."""
+    def _pair_hash(self, i, j) -> ti.i64:
+        """A term of the checksum of a set of pairs (a sum over them: order-free)."""
+        h = ti.cast(1 + i * self.model.N + j, ti.i64)
+        return h * h * ti.i64(2654435761) + h
+
+    @ti.func
+    def changed(self, r, nf) -> ti.i32:
+        """1 if the pairs in contact are no longer those of the last collect."""
         nl = self.nl
         nl.update(r)
         sig = ti.cast(0, ti.i64)
         for k in range(nl.n_pairs[r]):
             if self._touching(r, nf, k):
-                i, j = nl.pair_i[r, k], nl.pair_j[r, k]
-                h = ti.cast(1 + i * self.model.N + j, ti.i64)
-                sig += h * h * ti.i64(2654435761) + h
-        return sig
-
-    @ti.func
-    def changed(self, r, nf) -> ti.i32:
-        """1 if the pairs in contact are no longer those of the last collect."""
-        return ti.cast(self._signature(r, nf) != self.sig[r], ti.i32)
+                sig += self._pair_hash(nl.pair_i[r, k], nl.pair_j[r, k])
+        return ti.cast(sig != self.sig[r], ti.i32)
 
     @ti.func
     def collect(self, r, nf) -> ti.i32:
         """The pairs in contact with at least one free bead; returns their number m."""
         x = ti.static(self.state.x)
         nl = self.nl
-        self.sig[r] = self._signature(r, nf)
+        nl.update(r)
+        sig = ti.cast(0, ti.i64)
         m = 0
         for k in range(nl.n_pairs[r]):
             if self._touching(r, nf, k):
                 i, j = nl.pair_i[r, k], nl.pair_j[r, k]
+                sig += self._pair_hash(i, j)
                 d = x[r, i] - x[r, j]
                 if m < self.capacity:
                     self.p_i[r, m], self.p_j[r, m] = i, j
                     self.n[r, m] = d / d.norm()
                 m += 1
+        self.sig[r] = sig
         self.dropped[r] = ti.max(self.dropped[r], m - self.capacity)
         self.m[r] = ti.min(m, self.capacity)
         return self.m[r]

@@ -42,13 +42,13 @@ class Count(IntEnum):
     REJECTED_ERROR = 1        # the local error estimate was above tol L
     REJECTED_NEWTON = 2       # Newton did not converge (or put a bead into the wall)
     REJECTED_FRICTION = 3     # the friction set did not settle in 8 passes
-    REJECTED_UNSTABLE = 10    # dt > 1 / (the growth rate of an unstable mode): see _advance
-    NEWTON = 4                # Newton iterations, all attempts
-    PASSES = 5                # friction-set passes, all attempts
-    CHATTER = 6               # accepted with an unsettled set at dt <= CHATTER dt_cap
-    TRUNCATED = 7             # accepted steps cut short by the end of an advance window
-    ERROR_AT_SUBSTRATE = 8    # REJECTED_ERROR whose worst bead touches the substrate
-    ERROR_AT_FEED = 9         # REJECTED_ERROR whose worst bead is one of the 3 newest free
+    REJECTED_UNSTABLE = 4     # dt > 1 / (the growth rate of an unstable mode): see _advance
+    NEWTON = 5                # Newton iterations, all attempts
+    PASSES = 6                # friction-set passes, all attempts
+    CHATTER = 7               # accepted with an unsettled set at dt <= CHATTER dt_cap
+    TRUNCATED = 8             # accepted steps cut short by the end of an advance window
+    ERROR_AT_SUBSTRATE = 9    # REJECTED_ERROR whose worst bead touches the substrate
+    ERROR_AT_FEED = 10        # REJECTED_ERROR whose worst bead is one of the 3 newest free
 
 
 @ti.data_oriented
@@ -106,8 +106,7 @@ class BackwardEuler:
         ``contact_pairs_dropped``."""
         c = self.counts.to_numpy()
         out = {k.name.lower(): c[:, k].tolist() for k in Count}
-        out["rejected"] = (c[:, Count.REJECTED_ERROR] + c[:, Count.REJECTED_NEWTON]
-                           + c[:, Count.REJECTED_FRICTION] + c[:, Count.REJECTED_UNSTABLE]).tolist()
+        out["rejected"] = sum(c[:, k] for k in Count if k.name.startswith("REJECTED_")).tolist()
         out["contact_pairs_dropped"] = (self.contact.dropped.to_numpy().tolist()
                                         if self.has_contact else [0] * self.model.R)
         return out
@@ -451,12 +450,12 @@ class BackwardEuler:
                         ok = 2                             # solved with the last set
                     passes += 1
                 self.counts[r, Count.PASSES] += passes
-                err, worst = 0.0, 0
-                if ok >= 1:
-                    err, worst = self._error(r, dt)
                 if ok >= 1 and self.negative[r] > 0:      # an unstable mode (buckling) grows
                     ok = 0                                 # at a rate above 1 / dt: backward
                     failed = Count.REJECTED_UNSTABLE       # Euler would damp it (1 / |1 - lambda dt|)
+                err, worst = 0.0, 0
+                if ok >= 1:
+                    err, worst = self._error(r, dt)
                 if dt < 1e-12 * cap:                       # the step size collapsed
                     self.stalled[r] = 1
                     t = duration
