@@ -80,8 +80,18 @@ def _positive(text: str) -> float:
         value = float(text)
     except ValueError:
         value = -1.0
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    if not (value > 0 and math.isfinite(value)):
+        raise argparse.ArgumentTypeError(f"expected a positive finite number, got {text!r}")
+    return value
+
+
+def _nonnegative(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = -1.0
+    if not (value >= 0 and math.isfinite(value)):
+        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
     return value
 
 
@@ -99,6 +109,7 @@ def cmd_study(args) -> int:
     from .studies.coiling import coiling_study
     rows = coiling_study(args.out, heights=args.heights, L_over_Lg=args.L_over_Lg or (),
                          fed=args.fed, samples=args.samples, integrator=args.integrator,
+                         step=args.step, Q=args.Q,
                          progress=not args.quiet and sys.stderr.isatty(), jobs=args.jobs,
                          beads_per_Lg=args.beads_per_Lg, mu=args.mu, k_ex_ratio=args.k_ex_ratio)
     for r in rows:
@@ -143,6 +154,10 @@ def cmd_info(args) -> int:
     dt_max = sim.integrator.dt_max()
     if math.isfinite(dt_max):
         step, steps = f"dt = {sim.dt:.4g}, stability bound {dt_max:.4g} [2 b0 / u]", f"{sim.n_steps} steps"
+    elif sim.integrator.name == "incremental":
+        step = (f"dt = {sim.dt:.4g} [2 b0 / u] (u dt = {sim.dt * m.u / m.b0:.3g} b0), "
+                f"drag {scene.integrator.drag:g}, creep eps = {scene.integrator.eps:g} b0")
+        steps = f"{sim.n_steps} steps"
     else:
         step, steps = f"adaptive step, tol = {scene.integrator.tol:g} L", "adaptive steps"
     print(f"  integrator {sim.integrator.name}: {step}")
@@ -243,7 +258,7 @@ def parser() -> argparse.ArgumentParser:
     ren.add_argument("--rod", type=int, metavar="K", help="render only rod K of a sweep")
     ren.add_argument("--field", choices=POINT_FIELDS, help="point field that colours the tube: velocity, force, contact, "
                      "friction, curvature (default: the scene's render.field)")
-    ren.add_argument("--fps", type=float, help="movie frames per second (default: render.fps)")
+    ren.add_argument("--fps", type=_positive, help="movie frames per second (default: render.fps)")
     ren.add_argument("--size", type=_size, metavar="WxH", help="image size in pixels, e.g. 480x270 "
                      "(default: render.window_size)")
     ren.set_defaults(func=cmd_render)
@@ -260,15 +275,19 @@ def parser() -> argparse.ArgumentParser:
                     help="feeding heights H / L_g, comma-separated (default 1,2,4)")
     st.add_argument("--L-over-Lg", dest="L_over_Lg", type=_floats,
                     help="L / L_g of pushed 3D strips (N = 100), comma-separated (default none)")
-    st.add_argument("--fed", type=float, default=20.0, help="fed length / L_g (default 20)")
+    st.add_argument("--fed", type=_positive, default=20.0, help="fed length / L_g (default 20)")
     st.add_argument("--beads-per-Lg", type=_count, default=8, help="resolution (default 8)")
-    st.add_argument("--mu", type=float, default=0.2, help="static friction (default 0.2)")
+    st.add_argument("--mu", type=_nonnegative, default=0.2, help="static friction (default 0.2)")
     st.add_argument("--k-ex-ratio", dest="k_ex_ratio", type=_positive, default=1.0,
                     help="contact stiffness k_ex b0^2 / k_b (default 1, as the coiling scenes; "
                     "stiffer contacts overlap less and shorten the AB2 step)")
     st.add_argument("--samples", type=_count, default=100, help="recorded instants per run (default 100)")
-    st.add_argument("--integrator", choices=["ab2", "implicit"], default="ab2",
-                    help="time integrator (default ab2)")
+    st.add_argument("--integrator", choices=["ab2", "implicit", "incremental"], default="incremental",
+                    help="time integrator (default incremental: each step an energy minimum)")
+    st.add_argument("--step", type=_positive, default=0.025,
+                    help="incremental: the step u dt / b0 (default 0.025)")
+    st.add_argument("--Q", type=_positive, default=10.0,
+                    help="Q = m g / (gamma u), weight-driven over feed speed (default 10)")
     st.add_argument("--jobs", type=_count, default=1, help="feeds run at once, one process and "
                     "core each (default 1; above 1 a line per finished feed, no progress bars)")
     st.add_argument("--quiet", action="store_true", help="no progress bar")

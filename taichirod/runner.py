@@ -54,7 +54,8 @@ def build_simulation(scene, observers=()) -> Simulation:
     """Allocate the fields of a scene's simulation; nothing is compiled or stepped yet."""
     model = from_scene(scene)
     it = scene.integrator
-    options = {"tol": it.tol, "dt_init": it.dt_init} if it.name == "implicit" else None
+    options = {"implicit": {"tol": it.tol, "dt_init": it.dt_init},
+               "incremental": {"dt": it.dt, "drag": it.drag, "eps": it.eps, "passes": it.passes}}.get(it.name)
     return Simulation(model, build_segments(scene, model), integrator=it.name, dt=it.dt,
                       observers=observers, chunk=it.chunk, frame_every=scene.output.every,
                       integrator_options=options)

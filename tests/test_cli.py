@@ -217,3 +217,17 @@ def test_study_coiling_writes_its_table_and_plot(tmp_path):
     assert bad.returncode == 2 and "positive numbers" in bad.stderr
     bad = taichirod("study", "coiling", "--out", str(out), "--jobs", "0")
     assert bad.returncode == 2 and "--jobs" in bad.stderr and ">= 1" in bad.stderr
+
+
+@pytest.mark.parametrize("args, message", [
+    (["study", "coiling", "--out", "x", "--fed", "0"], "--fed: expected a positive finite number, got '0'"),
+    (["study", "coiling", "--out", "x", "--k-ex-ratio", "inf"], "--k-ex-ratio: expected a positive finite"),
+    (["study", "coiling", "--out", "x", "--mu", "-1"], "--mu: expected a finite number >= 0, got '-1'"),
+    (["study", "coiling", "--out", "x", "--mu", "nan"], "--mu: expected a finite number >= 0, got 'nan'"),
+    (["study", "coiling", "--out", "x", "--step", "inf"], "--step: expected a positive finite"),
+    (["render", "scenes", "--fps", "-5"], "--fps: expected a positive finite number, got '-5'"),
+])
+def test_impossible_cli_numbers_are_refused_in_one_line(args, message):
+    # once ZeroDivisionError tracebacks (--fed 0, --k-ex-ratio inf, --fps -5) or accepted (--mu)
+    p = taichirod(*args)
+    assert p.returncode == 2 and message in p.stderr and "Traceback" not in p.stderr, p.stderr

@@ -118,3 +118,15 @@ def test_coiling_study_writes_its_table_and_plot(tmp_path):
                              samples=4, jobs=2)
     drop = lambda r: {k: repr(v) for k, v in r.items() if k != "wall_s"}   # noqa: E731 (nan == nan)
     assert [drop(r) for r in parallel] == [drop(r) for r in rows]
+
+
+def test_steady_coil_takes_the_records_from_two_loops_on():
+    # The records with n_loops >= STEADY_LOOPS = 2 and a finite radius: their mean and
+    # (population) standard deviation, here mean(4, 3, 5) = 4 and sqrt(2/3).
+    loops = [0.5, 1.5, 2.0, 2.5, 3.0, 3.5]
+    radii = [np.nan, 5.0, 4.0, 3.0, 5.0, np.nan]
+    rows = [{"rod": 0, "n_loops": n, "coil_radius": R} for n, R in zip(loops, radii)]
+    rows.append({"rod": 1, "n_loops": 9.0, "coil_radius": 100.0})          # another rod
+    s = coiling.steady_coil(rows, rod=0)
+    assert s == {"R": pytest.approx(4.0), "sd": pytest.approx(np.sqrt(2 / 3)), "n": 3}
+    assert coiling.steady_coil(rows[:2], rod=0)["n"] == 0 and np.isnan(coiling.steady_coil(rows[:2])["R"])

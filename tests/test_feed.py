@@ -23,7 +23,7 @@ class Trace(Observer):
                           snap.x[0].copy(), snap.v[0].copy()))
 
 
-@pytest.mark.parametrize("dim,integrator", [(2, "ab2"), (3, "ab2"), (3, "implicit")])
+@pytest.mark.parametrize("dim,integrator", [(2, "ab2"), (3, "ab2"), (3, "implicit"), (3, "incremental")])
 def test_feed_grows_at_u_with_the_clamp_at_H(dim, integrator):
     model = coil_model(fed=3.0, beads_per_Lg=4, dim=dim)            # N = 14, b0 = 1, L_g = 4
     H, n_hang, b0, u = 6.0, 3, model.b0, model.u
@@ -56,25 +56,39 @@ def test_feed_rejects_a_bad_height_or_length():
         make_feed(model, 6.0, model.L + 1.0)                         # longer than (N - 2) b0
 
 
-def test_implicit_feed_lays_the_string_as_ab2_does():
-    # A 3D string fed from H = 3 L_g to 6 L_g (4 beads per L_g, b0 = 1): it lands on its tip,
-    # buckles and lays a line. Backward Euler damps a mode growing at a rate lambda by
-    # 1 / |1 - lambda dt|, so with steps above 1 / lambda the string would stand compressed on
-    # its tip (it did: 1 bead in contact against AB2's 11); steps whose Newton matrix has a
-    # negative pivot (an unstable mode faster than 1 / dt) are rejected. Reference: AB2 at
-    # the same resolution (its error O(dt^2), dt 400x below the implicit steps).
-    runs = {}
-    for integrator in ("ab2", "implicit"):
-        model = coil_model(fed=6.0, beads_per_Lg=4, k_ex_ratio=3.0)
-        trace = Trace()
-        sim = Simulation(model, make_feed(model, 12.0, model.L, samples=12), integrator=integrator,
-                         observers=[trace], integrator_options={"tol": 1e-4} if integrator == "implicit" else None)
-        sim.run()
-        runs[integrator] = trace.rows
-    touching = {k: [np.count_nonzero(x[:, 1] < model.y_c) for *_, x, _ in rows] for k, rows in runs.items()}
-    assert touching["ab2"][-1] >= 8                                   # the line is laid
-    np.testing.assert_allclose(touching["implicit"], touching["ab2"], atol=1)   # within a bead
-    xa, xi = runs["ab2"][-1][3], runs["implicit"][-1][3]
+def feed6(integrator, options=None, mu_k_ratio=0.8):
+    """A 3D string fed from H = 3 L_g to 6 L_g (4 beads per L_g, b0 = 1): it lands on its tip,
+    buckles and lays a line. Returns the model and the Trace rows."""
+    model = coil_model(fed=6.0, beads_per_Lg=4, k_ex_ratio=3.0, mu_k_ratio=mu_k_ratio)
+    trace = Trace()
+    Simulation(model, make_feed(model, 12.0, model.L, samples=12), integrator=integrator,
+               observers=[trace], integrator_options=options).run()
+    return model, trace.rows
+
+
+AB2_FEEDS = {}
+
+
+@pytest.mark.parametrize("integrator,options,mu_k_ratio,tip", [
+    ("implicit", {"tol": 1e-4}, 0.8, 0.25),
+    ("incremental", {"dt": 0.01}, 1.0, 0.05)])
+def test_feed_lays_the_string_as_ab2_does(integrator, options, mu_k_ratio, tip):
+    # Reference: AB2 at the same resolution (its error O(dt^2), dt 400x below the implicit
+    # steps). Backward Euler damps a mode growing at a rate lambda by 1 / |1 - lambda dt|, so
+    # with steps above 1 / lambda the string would stand compressed on its tip (it did: 1 bead
+    # in contact against AB2's 11); the implicit integrator rejects steps whose Newton matrix
+    # has a negative pivot, the incremental one descends past the saddle (a minimum of Phi).
+    # The incremental solver is held to mu_k = mu: with mu_k = 0.8 mu a bead on the threshold
+    # |T~| = mu N chatters under AB2's rule, and the laid line's tip ends 0.6 b0 (5%) short of
+    # AB2's (README, "Coiling"); with mu_k = mu the two agree to 0.02 b0.
+    if mu_k_ratio not in AB2_FEEDS:
+        AB2_FEEDS[mu_k_ratio] = feed6("ab2", mu_k_ratio=mu_k_ratio)
+    model, ref = AB2_FEEDS[mu_k_ratio]
+    _, rows = feed6(integrator, options, mu_k_ratio)
+    touching = [[np.count_nonzero(x[:, 1] < model.y_c) for *_, x, _ in r] for r in (ref, rows)]
+    assert touching[0][-1] >= 8                                       # the line is laid
+    np.testing.assert_allclose(touching[1], touching[0], atol=1)      # within a bead
+    xa, xi = ref[-1][3], rows[-1][3]
     axis = lambda x: np.hypot(x[:, 0], x[:, 2])                       # noqa: E731 (random azimuth)
-    np.testing.assert_allclose(axis(xi), axis(xa), atol=0.25 * model.b0)
+    np.testing.assert_allclose(axis(xi), axis(xa), atol=tip * model.b0)
     np.testing.assert_allclose(xi[:, 1], xa[:, 1], atol=0.1 * model.b0)

@@ -53,6 +53,9 @@ dt = 1e-7
 chunk = 1000
 tol = 1e-4
 dt_init = 1e-7
+drag = 0.5
+eps = 1e-5
+passes = 2
 [sweep]
 L_over_Lg = [0.0, 1.0, 2.0]
 [output]

@@ -7,8 +7,10 @@ velocity exactly; every other bead follows gamma dr/dt = F (SM Eq. 1).
 """
 from .ab2 import AdamsBashforth2
 from .implicit import BackwardEuler
+from .incremental import IncrementalMinimisation
 
-INTEGRATORS = {"ab2": AdamsBashforth2, "implicit": BackwardEuler}
+INTEGRATORS = {"ab2": AdamsBashforth2, "implicit": BackwardEuler,
+               "incremental": IncrementalMinimisation}
 
 
 def make_integrator(name, model, state, **options):

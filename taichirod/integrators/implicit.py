@@ -49,6 +49,8 @@ class Count(IntEnum):
     TRUNCATED = 8             # accepted steps cut short by the end of an advance window
     ERROR_AT_SUBSTRATE = 9    # REJECTED_ERROR whose worst bead touches the substrate
     ERROR_AT_FEED = 10        # REJECTED_ERROR whose worst bead is one of the 3 newest free
+    SHIFTED = 11              # incremental.py: Hessians shifted (Levenberg-Marquardt), indefinite
+    ESCAPED = 12              # incremental.py: moves off a saddle down its unstable mode
 
 
 @ti.data_oriented
@@ -147,8 +149,36 @@ class BackwardEuler:
     @ti.func
     def _jacobian(self, r, dt):
         """A = dG/dx (banded, the active set's rows), then its LU factors in place."""
-        x, f, n_free, mode = ti.static(self.state.x, self.state.f, self.state.n_free, self.mode)
-        N, D, w, gamma = ti.static(self.model.N, self.model.dim, self.w, self.model.gamma)
+        x, mode = ti.static(self.state.x, self.mode)
+        D, w, gamma = ti.static(self.model.dim, self.w, self.model.gamma)
+        eps, sig, y_c = ti.static(self.model.eps_LJ, self.model.sigma, self.model.y_c)
+        self._band(r, gamma / dt)
+        for i in range(self.state.n_free[r]):
+            y = x[r, i][1]
+            if y < y_c:
+                ky = i * D + 1
+                k_i = lj_stiffness(y, eps, sig)
+                for a in ti.static(self.tangential):
+                    k = i * D + a
+                    e_a = self.slip_dir[r, i][a]
+                    if mode[r, i] == STICK:
+                        for m in range(2 * w + 1):
+                            self.A[r, k, m] = 0.0
+                        self.A[r, k, w] = gamma / dt
+                    elif mode[r, i] == SLIP:
+                        self.A[r, k, ky - k + w] -= self.state.mu_k[r] * k_i * e_a
+                    elif mode[r, i] == THRESHOLD:
+                        self.A[r, k, w] -= gamma / dt
+                        self.A[r, k, ky - k + w] -= self.state.mu[r] * k_i * e_a
+        self._factor_all(r)
+
+    @ti.func
+    def _band(self, r, diag):
+        """A = diag I - dF/dx of stretch and bend (coloured finite differences: a bead's force
+        depends on beads i-2..i+2, so beads five apart are perturbed together) and of the LJ
+        wall (analytic, on y); the prescribed beads' rows are the identity."""
+        x, f, n_free = ti.static(self.state.x, self.state.f, self.state.n_free)
+        N, D, w = ti.static(self.model.N, self.model.dim, self.w)
         eps, sig, y_c = ti.static(self.model.eps_LJ, self.model.sigma, self.model.y_c)
         nf = n_free[r]
         self._local(r)
@@ -159,9 +189,9 @@ class BackwardEuler:
                 k = i * D + a
                 for m in range(2 * w + 1):
                     self.A[r, k, m] = 0.0
-                self.A[r, k, w] = gamma / dt if i < nf else 1.0
+                self.A[r, k, w] = diag if i < nf else 1.0
         h_fd = 1e-7 * self.model.b0
-        for ca in range(5 * D):                            # coloured finite differences
+        for ca in range(5 * D):
             c, a = ca // D, ca % D
             n_c = (nf - c + 4) // 5                         # beads c, c+5, c+10, ... < nf
             for q in range(n_c):
@@ -177,24 +207,14 @@ class BackwardEuler:
         for i in range(nf):
             y = x[r, i][1]
             if y < y_c:
-                ky = i * D + 1
-                k_i = lj_stiffness(y, eps, sig)
-                self.A[r, ky, w] += k_i
-                for a in ti.static(self.tangential):
-                    k = i * D + a
-                    e_a = self.slip_dir[r, i][a]
-                    if mode[r, i] == STICK:
-                        for m in range(2 * w + 1):
-                            self.A[r, k, m] = 0.0
-                        self.A[r, k, w] = gamma / dt
-                    elif mode[r, i] == SLIP:
-                        self.A[r, k, ky - k + w] -= self.state.mu_k[r] * k_i * e_a
-                    elif mode[r, i] == THRESHOLD:
-                        self.A[r, k, w] -= gamma / dt
-                        self.A[r, k, ky - k + w] -= self.state.mu[r] * k_i * e_a
+                self.A[r, i * D + 1, w] += lj_stiffness(y, eps, sig)
+
+    @ti.func
+    def _factor_all(self, r):
+        """The band's LU factors, then the contact pairs' Woodbury factors (contact_jacobian.py)."""
         self._factor(r)
         if ti.static(self.has_contact):
-            for p in range(self.contact.collect(r, nf)):
+            for p in range(self.contact.collect(r, self.state.n_free[r])):
                 self.contact.load_column(r, p, self.b)
                 self._mask(r)
                 self._solve_band(r)

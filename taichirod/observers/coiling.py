@@ -11,7 +11,8 @@ coil_radius     mean distance of the newest loop's contact points (the newest co
                 loop is complete, and in 2D
 overlap_max     deepest interpenetration of the beads, max(2 sigma - r_ij, 0) over |i-j| >= 2 [2 b0]
 
-The coil radius of a run is the mean of coil_radius over the steady part (steady_radius).
+The coil radius of a run is the mean of coil_radius over its steady records, those with
+n_loops >= STEADY_LOOPS, with their spread (steady_coil).
 """
 from __future__ import annotations
 
@@ -95,14 +96,21 @@ def coiling_rows(snap: Snapshot, model) -> list[dict]:
     return out
 
 
-def steady_radius(rows: list[dict], rod: int = 0, last: float = 0.5) -> float:
-    """The coil radius of a run: the mean coil_radius of rod's rows over the steady part,
-    the ``last`` fraction of its rows with a complete loop; NaN if none."""
-    radii = np.array([row["coil_radius"] for row in rows if row["rod"] == rod], dtype=float)
+STEADY_LOOPS = 2
+"""A coil is steady once its contact points wind this many times: the records from then on
+are its steady part (the first loop is laid by the line's initial curvature, a transient)."""
+
+
+def steady_coil(rows: list[dict], rod: int = 0) -> dict:
+    """The coil radius of rod's steady records (n_loops >= STEADY_LOOPS, coil_radius finite):
+    their mean ``R``, standard deviation ``sd`` (the loop-to-loop spread, not an error bar of
+    the mean) and number ``n``; R and sd NaN if there are none."""
+    radii = np.array([row["coil_radius"] for row in rows
+                      if row["rod"] == rod and row["n_loops"] >= STEADY_LOOPS], dtype=float)
     radii = radii[np.isfinite(radii)]
     if len(radii) == 0:
-        return float("nan")
-    return float(radii[int(np.floor((1.0 - last) * len(radii))):].mean())
+        return {"R": float("nan"), "sd": float("nan"), "n": 0}
+    return {"R": float(radii.mean()), "sd": float(radii.std()), "n": int(len(radii))}
 
 
 class CoilingObserver(Observer):
@@ -122,5 +130,5 @@ class CoilingObserver(Observer):
             self.rows.append({"t": snap.t, "leg": snap.leg, "rod": r,
                               "fed_length": self.sim.fed_length, **row})
 
-    def radius(self, rod: int = 0, last: float = 0.5) -> float:
-        return steady_radius(self.rows, rod, last)
+    def steady(self, rod: int = 0) -> dict:
+        return steady_coil(self.rows, rod)

@@ -103,17 +103,27 @@ class Protocol(Strict):
 
 
 class Integrator(Strict):
-    name: Literal["ab2", "implicit"] = Field(
+    name: Literal["ab2", "implicit", "incremental"] = Field(
         "implicit", description="implicit: adaptive backward Euler (the default: it reproduces "
-        "ab2 at a fraction of the cost); ab2: the paper's Adams-Bashforth 2")
+        "ab2 at a fraction of the cost); ab2: the paper's Adams-Bashforth 2; incremental: each "
+        "step an energy minimum with friction as its dissipation (the feed's method; drag = 0 "
+        "is the quasi-static limit)")
     dt: Optional[float] = Field(None, gt=0, description="time step [2 b0 / u]; default: the "
                                 "paper's 1e-7, scaled with the stability bound (implicit: the "
-                                "time quantum of the loop, the step itself adapts)")
+                                "time quantum of the loop, the step itself adapts; incremental: the step, default u dt = "
+                                "b0 / 40)")
     chunk: int = Field(200_000, ge=1, description="time steps per kernel launch")
     tol: float = Field(1e-5, gt=0, lt=1, description="local error tolerance of the adaptive "
                        "implicit integrator, a fraction of L [-]")
     dt_init: Optional[float] = Field(None, gt=0, description="implicit: first time step "
                                      "[2 b0 / u]")
+    drag: float = Field(1.0, ge=0, allow_inf_nan=False, description="incremental: the factor "
+                        "on the drag gamma; 1 the model's dynamics, 0 the quasi-static limit "
+                        "(Q / drag is the effective Q) [-]")
+    eps: float = Field(1e-6, gt=0, lt=1, description="incremental: the creep length that "
+                       "smooths static friction, a fraction of b0 [-]")
+    passes: int = Field(1, ge=1, le=16, description="incremental: minimisations per step "
+                        "while the friction coefficients change (1: SM Eq. 9 one step late)")
 
 
 class Sweep(Strict):

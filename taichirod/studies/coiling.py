@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ..model import B0_PAPER, Model, paper_model
-from ..observers.coiling import CoilingObserver
+from ..observers.coiling import STEADY_LOOPS, CoilingObserver
 from ..protocols import make_feed, make_protocol
 from ..simulation import Simulation
 
@@ -32,11 +32,8 @@ A coil stack collapsing under its weight then interpenetrates by 5.8% of sigma a
 at 0.5; tests/test_hard_cases.py); the stability bound grows by 2 z k_ex (z = 6 in 2D, 12 in
 3D), in 3D by 24 k_b / b0^2, about the bound of stretch and bend (26 k_b / b0^2)."""
 
-STEADY_LOOPS = 2
-"""A coil counts as steady in the plot once its contact points wind this many times."""
-
 COLUMNS = ["kind", "H_over_Lg", "L_over_Lg", "R_over_Lg", "n_loops", "contact_over_Lg",
-           "overlap_over_sigma", "steps", "wall_s"]
+           "overlap_over_sigma", "steps", "wall_s", "R_sd_over_Lg", "steady_records"]
 
 
 def coil_model(fed: float = 20.0, L_g: float = 4.0, beads_per_Lg: int = 8, Q: float = 10.0,
@@ -55,21 +52,33 @@ def coil_model(fed: float = 20.0, L_g: float = 4.0, beads_per_Lg: int = 8, Q: fl
                        L_over_Lg=((N - 2) * b0 / L_g,), k_b=k_b, k_st=k_st, k_ex=k_ex, seed=seed)
 
 
-def feed_run(H_over_Lg: float, fed: float = 20.0, samples: int = 100, integrator: str = "ab2",
-             dt: float | None = None, progress: bool = False, **model_options) -> dict:
-    """One feed from H = H_over_Lg L_g to ``fed`` L_g: its steady coil (observers/coiling.py)."""
+STEP = 0.025
+"""The incremental solver's step u dt / b0 in the study: R within 0.6% of its value at half the
+step and 2% of AB2's at 4 beads per L_g (benchmarks/bench_coiling.py, README "Coiling")."""
+
+
+def feed_run(H_over_Lg: float, fed: float = 20.0, samples: int = 100,
+             integrator: str = "incremental", dt: float | None = None, step: float = STEP,
+             progress: bool = False, **model_options) -> dict:
+    """One feed from H = H_over_Lg L_g to ``fed`` L_g: its steady coil (observers/coiling.py).
+    dt: the time step of ab2 / the quantum of implicit (default theirs); step: u dt / b0 of
+    the incremental solver."""
     model = coil_model(fed=fed, **model_options)
     L_g = float(model.L_g[0])
     coil = CoilingObserver()
+    options = None
+    if integrator == "incremental":
+        dt = step * model.b0 / model.u
+        options = {"dt": dt}
     sim = Simulation(model, make_feed(model, H_over_Lg * L_g, model.L, samples=samples),
-                     integrator=integrator, dt=dt, observers=[coil])
+                     integrator=integrator, dt=dt, observers=[coil], integrator_options=options)
     t0 = time.perf_counter()
     sim.run(progress=progress)
     return _row(coil, 0, "feed", H_over_Lg, fed, L_g, sim, time.perf_counter() - t0)
 
 
 def push_run(L_over_Lg, N: int = 100, eps_y: float = 0.15, mu: float = 0.2,
-             d_eps: float = 0.025, wait_factor: float = 2.0, integrator: str = "ab2",
+             d_eps: float = 0.025, wait_factor: float = 2.0, integrator: str = "incremental",
              dt: float | None = None, k_ex_ratio: float = K_EX_RATIO,
              progress: bool = False) -> list[dict]:
     """The paper's 3D case: its strip of N beads (k_b, k_st the paper's) with gravity
@@ -92,23 +101,28 @@ def _row(coil, r, kind, H_over_Lg, G, L_g, sim, wall) -> dict:
     """The study's row of rod r of a finished run."""
     rows = [row for row in coil.rows if row["rod"] == r]
     last = rows[-1]
+    steady = coil.steady(r)
     return {"kind": kind, "H_over_Lg": H_over_Lg, "L_over_Lg": G,
-            "R_over_Lg": coil.radius(r) / L_g, "n_loops": last["n_loops"],
+            "R_over_Lg": steady["R"] / L_g, "n_loops": last["n_loops"],
             "contact_over_Lg": last["contact_length"] / L_g,
             "overlap_over_sigma": max(row["overlap_max"] for row in rows) / sim.model.sigma,
-            "steps": sim.state.steps, "wall_s": wall}
+            "steps": sim.state.steps, "wall_s": wall, "R_sd_over_Lg": steady["sd"] / L_g,
+            "steady_records": steady["n"]}
 
 
 def coiling_study(out_dir, heights=(1.0, 2.0, 4.0), L_over_Lg=(), fed: float = 20.0,
-                  push_N: int = 100, integrator: str = "ab2", dt: float | None = None,
+                  push_N: int = 100, integrator: str = "incremental", dt: float | None = None,
+                  step: float = STEP,
                   samples: int = 100, progress: bool = False, jobs: int = 1,
                   **model_options) -> list[dict]:
     """Sweep the feeding height H / L_g (one feed each, to ``fed`` L_g; model_options go to
     coil_model: L_g, beads_per_Lg, Q, mu, dim, ...) and L / L_g (one batched push of the
     paper's 3D case with push_N beads), and write
 
-    out_dir/coiling.csv  one row per run: COLUMNS (R_over_Lg: the steady coil radius / L_g;
-                         overlap_over_sigma: the deepest interpenetration of the run / sigma)
+    out_dir/coiling.csv  one row per run: COLUMNS (R_over_Lg: the steady coil radius / L_g,
+                         R_sd_over_Lg its loop-to-loop spread over steady_records records,
+                         observers/coiling.steady_coil; overlap_over_sigma: the deepest
+                         interpenetration of the run / sigma)
     out_dir/coiling.png  R / L_g against H / L_g and against L / L_g
 
     Returns the rows. Either sweep may be empty. Runs take ~fed L_g / (u dt) steps each: use
@@ -118,7 +132,8 @@ def coiling_study(out_dir, heights=(1.0, 2.0, 4.0), L_over_Lg=(), fed: float = 2
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    run = partial(feed_run, fed=fed, samples=samples, integrator=integrator, dt=dt, **model_options)
+    run = partial(feed_run, fed=fed, samples=samples, integrator=integrator, dt=dt, step=step,
+                  **model_options)
     if jobs > 1 and len(heights) > 1:
         context = multiprocessing.get_context("spawn")   # a fresh Taichi runtime per process
         with ProcessPoolExecutor(min(jobs, len(heights)), mp_context=context) as pool:
@@ -147,7 +162,8 @@ def write_csv(path: Path, rows: list[dict]) -> None:
 
 def plot(rows: list[dict], path: Path) -> None:
     """R / L_g against H / L_g (feeds) and against L / L_g (pushes), one panel per sweep that
-    has rows; open markers: runs with fewer than STEADY_LOOPS loops (no steady coil yet)."""
+    has rows, the bars the loop-to-loop spread; open markers: runs with fewer than
+    STEADY_LOOPS loops (no steady coil yet)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -161,7 +177,9 @@ def plot(rows: list[dict], path: Path) -> None:
     for ax, (kind, key, label) in zip(axes[0], panels):
         pts = sorted((r[key], r["R_over_Lg"], r["n_loops"]) for r in rows if r["kind"] == kind)
         x, R, loops = (np.array(v, dtype=float) for v in zip(*pts))
-        ax.plot(x, R, "-", color="C0")
+        sd = np.array([r["R_sd_over_Lg"] for r in sorted(
+            (r for r in rows if r["kind"] == kind), key=lambda r: r[key])], dtype=float)
+        ax.errorbar(x, R, yerr=sd, fmt="-", color="C0", capsize=3)
         steady = loops >= STEADY_LOOPS
         ax.plot(x[steady], R[steady], "o", color="C0", label=f">= {STEADY_LOOPS} loops")
         ax.plot(x[~steady], R[~steady], "o", mfc="white", color="C0", label=f"< {STEADY_LOOPS} loops")

@@ -1,0 +1,363 @@
+"""Incremental energy minimisation: each step of dt (a feed increment u dt) is the minimum
+
+    x_{n+1} = argmin Phi,   Phi(x) = U(x) + drag gamma |x - x_n|^2 / (2 dt)
+                                     + sum_i c_i (sqrt(|x_i - x_i^n|_t^2 + eps^2) - eps),
+
+U the energy of stretch, bend, excluded volume, gravity and the LJ wall (SM Eqs. 2-8), |.|_t the
+in-plane part, c_i = mu_i N_i: Coulomb-Amontons friction (SM Eq. 9) as its rate-independent
+dissipation potential, eps a creep length that smooths its kink at rest.
+grad Phi = 0 is gamma drag (x - x_n) / dt = F(x) + friction: drag = 1 is backward Euler of
+SM Eq. 1, drag = 0 the quasi-static limit Q = m g / (gamma u) -> inf (every step an energy
+minimum), drag = q sets Q / q. A bead at rest feels up to mu N (it holds while |T~| <= mu N);
+one sliding, mu_k N against its motion, which is along T~. SM Eq. 9 picks mu_i at the step's end
+(_update_friction): mu_k once a bead breaks loose under mu, back to mu once it slides slower
+than (mu - mu_k) N / (drag gamma) (then |T~| <= mu N), and then mu for the rest of the step: the
+explicit rule would chatter there, the bead slides on the threshold mu N. N_i and mu_i come
+from the step's start; ``passes`` > 1 re-solves a step while they change.
+Newton on the banded Hessian plus the contact pairs (implicit.py, contact_jacobian.py), with a
+Levenberg-Marquardt shift where the Hessian is indefinite and a step down the unstable mode at
+a saddle (a buckling column: Phi is descended past it, not solved onto it), and an Armijo line
+search on Phi. A step whose minimisation fails is halved.
+"""
+import math
+
+import taichi as ti
+
+from ..forces import build_forces
+from ..forces.substrate import lj_normal
+from ..observers.base import FREE, SLIP, STICK
+from .implicit import BackwardEuler, Count
+
+SLID = 1e-3          # a bead slid when its friction reached (1 - SLID) c_i: |u_t| > ~22 eps
+MAX_NEWTON = 60      # Newton iterations per step before it is halved
+STEP_TOL = 1e-7      # Newton stops when no bead moves more than this [b0] (1e-9: no closer, 3x the iterations)
+SHIFT_FLOOR = 1e-8   # smallest Levenberg-Marquardt shift, relative to the largest diagonal
+INCREMENT = 0.025    # default step: u dt = INCREMENT b0 (benchmarks/bench_coiling.py)
+RELAG = 0.1          # a change of c_i that asks for another pass, relative to c_i
+ESCAPE = 1e-2        # the largest move off a saddle, down its unstable mode [b0]
+
+
+@ti.data_oriented
+class IncrementalMinimisation(BackwardEuler):
+    name = "incremental"
+
+    def __init__(self, model, state, dt: float | None = None, drag: float = 1.0, eps: float = 1e-6,
+                 passes: int = 1):
+        """dt: the step [2 b0 / u] (default u dt = INCREMENT b0); drag: the factor on gamma
+        (0: quasi-static); eps: the creep length, a fraction of b0; passes: minimisations per
+        step while the friction coefficients change (1: they follow SM Eq. 9 one step late)."""
+        if not (drag >= 0.0 and math.isfinite(drag)):
+            raise ValueError(f"integrator.drag: must be a finite number >= 0, got {drag}")
+        if not (eps > 0.0 and math.isfinite(eps)):
+            raise ValueError(f"integrator.eps: must be a finite number > 0, got {eps}")
+        if not (isinstance(passes, int) and passes >= 1):
+            raise ValueError(f"integrator.passes: must be an integer >= 1, got {passes}")
+        super().__init__(model, state)
+        self.passes = passes
+        R, N, D = model.R, model.N, model.dim
+        self.drag, self.eps = float(drag), float(eps) * model.b0
+        self.increment = INCREMENT * model.b0 / model.u if dt is None else float(dt)
+        internal = [n for n in model.terms.names() if n != "substrate"]
+        _, self._internal_energy = build_forces(model, state, internal)
+        self._wall_energy = (build_forces(model, state, ["substrate"])[1]
+                             if model.terms.substrate else None)
+        self.c = ti.field(ti.f64, shape=(R, N))            # c_i = mu_i N_i^n
+        self.kinetic = ti.field(ti.i32, shape=(R, N))       # 1: mu_k (sliding), 0: mu (stuck)
+        self.held = ti.field(ti.i32, shape=(R, N))          # 1: back to mu in this step, kept there
+        self.g = ti.field(ti.f64, shape=(R, N * D))         # -grad Phi at the iterate
+        self.xo = ti.field(ti.types.vector(D, ti.f64), shape=(R, N))  # the iterate before the line search
+        self.shift = ti.field(ti.f64, shape=R)              # Levenberg-Marquardt shift
+        self.top = ti.field(ti.f64, shape=R)                # largest diagonal of the last Hessian
+        self.h.fill(self.increment)
+
+    def default_dt(self) -> float:
+        return self.increment
+
+    # ------------------------------------------------------------------ kernels
+    @ti.func
+    def _phi(self, r, dt) -> ti.f64:
+        """Phi at the current positions; 1e300 with a free bead in the wall (or NaN)."""
+        x, n_free = ti.static(self.state.x, self.state.n_free)
+        sig = ti.static(self.model.sigma)
+        e = self._internal_energy(r)
+        if ti.static(self.model.terms.substrate):
+            e += self._wall_energy(r)
+        k = 0.5 * self.drag * self.model.gamma / dt
+        bad = 0
+        for i in range(n_free[r]):
+            d = x[r, i] - self.xn[r, i]
+            e += k * d.norm_sqr()
+            d[1] = 0.0
+            e += self.c[r, i] * (ti.sqrt(d.norm_sqr() + self.eps ** 2) - self.eps)
+            if not (x[r, i][1] > 0.2 * sig):
+                bad = 1
+        if bad:
+            e = 1e300
+        return e
+
+    @ti.func
+    def _gradient(self, r, dt):
+        """g = b = -grad Phi (the prescribed beads' rows 0)."""
+        x, n_free = ti.static(self.state.x, self.state.n_free)
+        D, y_c = ti.static(self.model.dim, self.model.y_c)
+        eps, sig = ti.static(self.model.eps_LJ, self.model.sigma)
+        k = self.drag * self.model.gamma / dt
+        self._save_internal(r)
+        for i in range(self.model.N):
+            d = x[r, i] - self.xn[r, i]
+            fi = self.f_int[r, i] - k * d
+            if i < n_free[r]:
+                if ti.static(self.model.terms.substrate):
+                    if x[r, i][1] < y_c:
+                        fi[1] += lj_normal(x[r, i][1], eps, sig)
+                d[1] = 0.0
+                fi -= self.c[r, i] / ti.sqrt(d.norm_sqr() + self.eps ** 2) * d
+            for a in ti.static(range(D)):
+                self.b[r, i * D + a] = 0.0
+                if i < n_free[r]:
+                    self.b[r, i * D + a] = fi[a]
+                self.g[r, i * D + a] = self.b[r, i * D + a]
+
+    @ti.func
+    def _hessian(self, r, dt):
+        """A = the Hessian of Phi (+ the shift), factored; the contact pairs by Woodbury."""
+        x, n_free = ti.static(self.state.x, self.state.n_free)
+        D, w = ti.static(self.model.dim, self.w)
+        self._band(r, self.drag * self.model.gamma / dt + self.shift[r])
+        for i in range(n_free[r]):
+            if self.c[r, i] > 0.0:                         # the friction's curvature
+                d = x[r, i] - self.xn[r, i]
+                d[1] = 0.0
+                s2 = d.norm_sqr() + self.eps ** 2
+                cs = self.c[r, i] / ti.sqrt(s2)
+                for a in ti.static(self.tangential):
+                    for bb in ti.static(self.tangential):
+                        self.A[r, i * D + a, bb - a + w] += cs * ((1.0 if a == bb else 0.0) - d[a] * d[bb] / s2)
+        top = 0.0
+        for k in range(self.model.N * D):
+            top = ti.max(top, self.A[r, k, w])
+        self.top[r] = top
+        self._factor_all(r)
+
+    @ti.func
+    def _minimise(self, r, dt) -> ti.i32:
+        """Newton from the predictor to a minimum of Phi; returns 1 once it has one."""
+        x, n_free = ti.static(self.state.x, self.state.n_free)
+        D, b0 = ti.static(self.model.dim, self.model.b0)
+        self.shift[r] = 0.0
+        phi = self._phi(r, dt)
+        done, it = 0, 0
+        while it < MAX_NEWTON and done == 0:
+            it += 1
+            self._hessian(r, dt)                           # (its contact columns use b)
+            while self.negative[r] > 0:                    # indefinite: shift until it is not
+                self.counts[r, Count.SHIFTED] += 1
+                self.shift[r] = ti.max(10.0 * self.shift[r], SHIFT_FLOOR * self.top[r])
+                self._hessian(r, dt)
+            self._gradient(r, dt)
+            self._solve(r)                                 # b = the Newton direction
+            slope, step = 0.0, 0.0
+            for k in range(n_free[r] * D):
+                slope -= self.g[r, k] * self.b[r, k]       # grad Phi . direction
+                step = ti.max(step, ti.abs(self.b[r, k]))
+            for i in range(n_free[r]):
+                self.xo[r, i] = x[r, i]
+            if step <= STEP_TOL * b0 and self.shift[r] == 0.0:
+                done = 1                                   # converged: take the last bit as it is
+                for i in range(n_free[r]):
+                    for a in ti.static(range(D)):
+                        x[r, i][a] += self.b[r, i * D + a]
+            elif self.shift[r] > 0.0 and step <= 1e3 * STEP_TOL * b0:   # a saddle (a straight column):
+                self.counts[r, Count.ESCAPED] += 1         # leave it down its unstable mode
+                if self._escape(r, dt, phi) == 0:
+                    it = MAX_NEWTON
+                phi = self._phi(r, dt)
+            else:
+                alpha, found = 1.0, 0
+                while found == 0 and alpha > 1e-12:
+                    for i in range(n_free[r]):
+                        for a in ti.static(range(D)):
+                            x[r, i][a] = self.xo[r, i][a] + alpha * self.b[r, i * D + a]
+                    trial = self._phi(r, dt)
+                    if trial <= phi + 1e-4 * alpha * ti.min(slope, 0.0):
+                        found = 1
+                        phi = trial
+                    else:
+                        alpha *= 0.5
+                if found == 0:
+                    for i in range(n_free[r]):
+                        x[r, i] = self.xo[r, i]
+                    if step <= 1e3 * STEP_TOL * b0:
+                        done = 1                           # Phi's round-off: at the minimum
+                    else:
+                        it = MAX_NEWTON                    # no descent: the step is halved
+                self.shift[r] *= 0.1
+                if self.shift[r] < SHIFT_FLOOR * self.top[r]:
+                    self.shift[r] = 0.0
+        self.counts[r, Count.NEWTON] += it
+        return done
+
+    @ti.func
+    def _escape(self, r, dt, phi) -> ti.i32:
+        """Step down the most negative mode of the Hessian, found by inverse iteration with the
+        shifted factors (positive definite: their lowest mode is it); returns 1 if Phi fell."""
+        x, n_free = ti.static(self.state.x, self.state.n_free)
+        D, b0 = ti.static(self.model.dim, self.model.b0)
+        n = n_free[r] * D
+        for k in range(self.model.N * D):                  # a fixed start with every component
+            self.b[r, k] = ((k * 7919) % 13 - 6.0) / 6.0 + 1.0 / (k + 1.0)
+        for _ in range(4):
+            self._mask(r)
+            self._solve(r)
+            top = 0.0
+            for k in range(n):
+                top = ti.max(top, ti.abs(self.b[r, k]))
+            for k in range(self.model.N * D):
+                self.b[r, k] = self.b[r, k] / top if k < n else 0.0
+        along = 0.0
+        for k in range(n):
+            along += self.g[r, k] * self.b[r, k]
+        size = ESCAPE * b0 if along >= 0.0 else -ESCAPE * b0   # down the force, if it has a say
+        for i in range(n_free[r]):
+            self.xo[r, i] = x[r, i]
+        fell = 0
+        alpha = 1.0
+        while fell == 0 and alpha > 1e-6:
+            for i in range(n_free[r]):
+                for a in ti.static(range(D)):
+                    x[r, i][a] = self.xo[r, i][a] + alpha * size * self.b[r, i * D + a]
+            if self._phi(r, dt) < phi:
+                fell = 1
+            else:
+                alpha *= 0.5
+        if fell == 0:
+            for i in range(n_free[r]):
+                x[r, i] = self.xo[r, i]
+        return fell
+
+    @ti.func
+    def _lag(self, r):
+        """c_i = mu_i N_i^n at the step's start (mu_k for the beads that slid)."""
+        eps, sig, y_c = ti.static(self.model.eps_LJ, self.model.sigma, self.model.y_c)
+        for i in range(self.model.N):
+            c = 0.0
+            y = self.xn[r, i][1]
+            if ti.static(self.model.terms.substrate):
+                if i < self.state.n_free[r] and y < y_c:
+                    mu = self.state.mu[r]
+                    if self.kinetic[r, i]:
+                        mu = self.state.mu_k[r]
+                    c = mu * lj_normal(y, eps, sig)
+            self.c[r, i] = c
+
+    @ti.func
+    def _update_friction(self, r, dt) -> ti.i32:
+        """SM Eq. 9 at the step's end: c_i = mu_i N_i(x_{n+1}), mu_i = mu_k for a bead that
+        slides (|T~| > mu N: it broke loose under mu, or it slides under mu_k faster than
+        (mu - mu_k) N / (drag gamma)), mu for one at rest. Returns how many beads changed
+        their mode, landed, or whose c_i moved by more than RELAG of itself."""
+        x = ti.static(self.state.x)
+        eps, sig, y_c = ti.static(self.model.eps_LJ, self.model.sigma, self.model.y_c)
+        gamma = self.drag * self.model.gamma
+        mu, mu_k = self.state.mu[r], self.state.mu_k[r]
+        changed = 0
+        for i in range(self.state.n_free[r]):
+            n_i = 0.0
+            if ti.static(self.model.terms.substrate):
+                if x[r, i][1] < y_c:
+                    n_i = lj_normal(x[r, i][1], eps, sig)
+            kinetic = 0
+            if n_i > 0.0 and self.c[r, i] > 0.0:
+                sliding = self._friction(r, i).norm() > (1.0 - SLID) * self.c[r, i]
+                if self.kinetic[r, i] == 0:
+                    kinetic = ti.cast(sliding and self.held[r, i] == 0, ti.i32)
+                else:
+                    d = x[r, i] - self.xn[r, i]
+                    d[1] = 0.0
+                    kinetic = ti.cast(sliding and gamma * d.norm() / dt > (mu - mu_k) * n_i, ti.i32)
+                    self.held[r, i] = 1 - kinetic          # for the rest of the step: the explicit
+                                                           # rule would chatter, it slides on mu N
+            c = n_i * mu
+            if kinetic:
+                c = n_i * mu_k
+            if kinetic != self.kinetic[r, i] or ti.abs(c - self.c[r, i]) > RELAG * c:
+                changed += 1
+            self.kinetic[r, i] = kinetic
+            self.c[r, i] = c
+        return changed
+
+    @ti.func
+    def _friction(self, r, i):
+        """The friction force of bead i in the last step, -c u / sqrt(|u|^2 + eps^2)."""
+        d = self.state.x[r, i] - self.xn[r, i]
+        d[1] = 0.0
+        return -self.c[r, i] / ti.sqrt(d.norm_sqr() + self.eps ** 2) * d
+
+    @ti.func
+    def _publish(self, r):
+        """f_s = (the friction of the last step, N); modes: SLIP for the beads that slid."""
+        x, f = ti.static(self.state.x, self.state.f)
+        eps, sig, y_c = ti.static(self.model.eps_LJ, self.model.sigma, self.model.y_c)
+        self._save_internal(r)
+        for i in range(self.model.N):
+            fs = ti.Vector.zero(ti.f64, self.model.dim)
+            m = FREE
+            y = x[r, i][1]
+            if ti.static(self.model.terms.substrate):
+                if i < self.state.n_free[r] and y < y_c:
+                    fs = self._friction(r, i)
+                    fs[1] = lj_normal(y, eps, sig)
+                    m = STICK
+                    if self.kinetic[r, i]:
+                        m = SLIP
+            self.state.f_s[r, i] = fs
+            f[r, i] = self.f_int[r, i] + fs
+            self.state.friction[r, i] = m
+
+    @ti.kernel
+    def _advance(self, duration: ti.f64, clamp_v: ti.f64):
+        x, v, n_free = ti.static(self.state.x, self.state.v, self.state.n_free)
+        N, sig = ti.static(self.model.N, self.model.sigma)
+        for r in range(x.shape[0]):
+            t = 0.0
+            while t < duration * (1.0 - 1e-12):
+                dt = ti.min(self.h[r], duration - t)
+                for i in range(N):
+                    self.xn[r, i] = x[r, i]
+                    self.held[r, i] = 0
+                    if i >= n_free[r]:
+                        x[r, i][1] += dt * clamp_v
+                    else:
+                        x[r, i] += dt * v[r, i]             # predictor: the last velocity
+                        if x[r, i][1] < 0.9 * sig:          # not into the wall
+                            x[r, i][1] = self.xn[r, i][1]
+                self._lag(r)
+                ok = self._minimise(r, dt)
+                passes = 1
+                while ok == 1 and self._update_friction(r, dt) > 0:
+                    if passes == self.passes:                       # taken as it is
+                        if ti.static(self.passes > 1):
+                            self.counts[r, Count.CHATTER] += 1
+                        ok = 2
+                    else:
+                        ok = self._minimise(r, dt)
+                        passes += 1
+                self.counts[r, Count.PASSES] += passes
+                if ok:
+                    t += dt
+                    for i in range(n_free[r]):
+                        v[r, i] = (x[r, i] - self.xn[r, i]) / dt
+                    self.state.release(r, clamp_v)
+                    self.longest[r] = ti.max(self.longest[r], dt)
+                    if dt < self.h[r]:
+                        self.counts[r, Count.TRUNCATED] += 1
+                    self.h[r] = ti.min(self.increment, 2.0 * ti.max(self.h[r], dt))
+                    self.counts[r, Count.ACCEPTED] += 1
+                else:
+                    self.counts[r, Count.REJECTED_NEWTON] += 1
+                    for i in range(N):
+                        x[r, i] = self.xn[r, i]
+                    self.h[r] = 0.5 * dt
+                    if self.h[r] < 1e-9 * self.increment:   # the step size collapsed
+                        self.stalled[r] = 1
+                        t = duration
