@@ -1,6 +1,7 @@
 """Coiling convergence: the steady coil radius of a 40 L_g feed from H = 3 L_g (mu = 0.2,
 mu_k = 0.8 mu, Q = 10, k_ex b0^2 = 3 k_b, 50 records) with the incremental solver, against its
-step u dt / b0, the resolution (beads per L_g), the friction passes and Q (= 10 / drag), and
+step u dt / b0, the resolution (beads per L_g, at u dt = L_g / 160), the friction passes and
+Q (= 10 / drag), and
 against AB2 at 4 beads per L_g (benchmarks/data/coiling_ab2_bpl4.json, 552 s; --ab2 reruns it).
 
 R is the mean of the newest loop's radius over the steady records (n_loops >= 2), sd their
@@ -57,8 +58,8 @@ def plan(quick: bool):
         return [dict(step=0.1, fed=12.0), dict(step=0.05, fed=12.0)]
     return ([dict(step=s) for s in (0.1, 0.05, 0.025, 0.0125)]
             + [dict(step=0.025, passes=2)]
-            + [dict(step=0.025, beads_per_Lg=b) for b in (6, 8)]
-            + [dict(step=0.025, drag=d) for d in (1 / 3, 1 / 10)])
+            + [dict(step=0.025, drag=d) for d in (1 / 3, 1 / 10)]
+            + [dict(step=0.025 * b / 4, beads_per_Lg=b) for b in (6, 8, 12, 16)])
 
 
 def plot(runs, ref, path):
@@ -69,8 +70,9 @@ def plot(runs, ref, path):
     fig, ax = plt.subplots(1, 4, figsize=(17, 3.8), constrained_layout=True)
     base = [r for r in runs if r["beads_per_Lg"] == 4 and r["Q"] == 10 and r["passes"] == 1]
     panels = [(ax[0], base, "step_over_b0", "step $u\\,dt/b_0$ (4 beads per $L_g$)", True),
-              (ax[1], [r for r in runs if r["step_over_b0"] == 0.025 and r["Q"] == 10 and r["passes"] == 1],
-               "beads_per_Lg", "beads per $L_g$ ($u\\,dt = b_0/40$)", False),
+              (ax[1], [r for r in runs if r["step_over_b0"] == 0.025 * r["beads_per_Lg"] / 4
+                       and r["Q"] == 10 and r["passes"] == 1],
+               "beads_per_Lg", "beads per $L_g$ ($u\\,dt = L_g/160$)", False),
               (ax[2], [r for r in runs if r["step_over_b0"] == 0.025 and r["beads_per_Lg"] == 4 and r["passes"] == 1],
                "Q", "$Q = mg/(\\gamma u)$ (4 beads per $L_g$)", True)]
     for a, rs, key, label, logx in panels:

@@ -33,7 +33,7 @@ def cells(path):
 def main():
     out = ROOT / "runs" / "phase_push"
     t0 = time.perf_counter()
-    summary = run_scene(load_scene(ROOT / "scenes" / "phase_push.toml"), out)
+    summary = run_scene(load_scene(ROOT / "scenes" / "phase_push.toml"), out, overwrite=True)
     total = time.perf_counter() - t0
     fast = cells(out / "observables.csv")
     ref = {}

@@ -133,7 +133,7 @@ def cmd_run(args) -> int:
     out = args.out or scene.output.dir
     if out is None:
         raise SceneError(f"{_scene_name(args)}: output.dir: give --out DIR or output.dir")
-    s = run_scene(scene, out, progress=scene.output.progress and not args.quiet)
+    s = run_scene(scene, out, progress=scene.output.progress and not args.quiet, overwrite=args.overwrite)
     print(_summary_line(out, s))
     return 0
 
@@ -240,6 +240,8 @@ def parser() -> argparse.ArgumentParser:
                      "(default: the scene's output.dir)")
     run.add_argument("--set", **sets)
     run.add_argument("--quiet", action="store_true", help="no progress bar")
+    run.add_argument("--overwrite", action="store_true", help="replace the run already in the "
+                     "output folder (without it such a folder is refused, so two runs never mix)")
     run.set_defaults(func=cmd_run)
 
     info = sub.add_parser("info", help="print the derived numbers of a scene, without running it",

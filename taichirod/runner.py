@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import math
+import shutil
 import time
 from pathlib import Path
 
@@ -81,10 +82,27 @@ def _write_summary(path: Path, summary: dict) -> None:
     path.write_text(json.dumps(summary, indent=2, default=float))
 
 
-def run_scene(scene, out_dir, progress: bool = False, extra_observers=()) -> dict:
-    """Run a validated scene, writing its files into out_dir; returns the summary."""
-    out = Path(out_dir)
+RUN_FILES = ("summary.json", "observables.csv", "final.csv", "series.pvd", "series_rod*.pvd", "frames")
+"""What a run writes into its folder (the module docstring): a folder holding any of it holds a run."""
+
+
+def prepare_output(out: Path, overwrite: bool) -> None:
+    """Make out ready for a new run: refuse a folder that holds another run's files, unless
+    overwrite, which removes them first (so two runs never mix)."""
+    found = sorted({p for pattern in RUN_FILES for p in out.glob(pattern)}) if out.is_dir() else []
+    if found and not overwrite:
+        names = ", ".join(p.name for p in found[:3]) + (", ..." if len(found) > 3 else "")
+        raise ValueError(f"--out: {out} holds another run ({names}); give --overwrite to replace it")
+    for p in found:
+        shutil.rmtree(p) if p.is_dir() else p.unlink()
     out.mkdir(parents=True, exist_ok=True)
+
+
+def run_scene(scene, out_dir, progress: bool = False, extra_observers=(), overwrite: bool = False) -> dict:
+    """Run a validated scene, writing its files into out_dir (refused if it holds another run,
+    unless overwrite: prepare_output); returns the summary."""
+    out = Path(out_dir)
+    prepare_output(out, overwrite)
     coiling_scene = is_coiling(scene)
     extra = [(coiling.COLUMNS, coiling.coiling_rows)] if coiling_scene else []
     observers = [ObservablesCSV(out / "observables.csv", extra=extra), *extra_observers]

@@ -231,3 +231,16 @@ def test_impossible_cli_numbers_are_refused_in_one_line(args, message):
     # once ZeroDivisionError tracebacks (--fed 0, --k-ex-ratio inf, --fps -5) or accepted (--mu)
     p = taichirod(*args)
     assert p.returncode == 2 and message in p.stderr and "Traceback" not in p.stderr, p.stderr
+
+
+def test_a_rerun_into_a_run_folder_is_refused_unless_overwritten(tmp_path):
+    # Once, old frames, final.csv and series.pvd stayed beside a new run's summary.json.
+    out = tmp_path / "run"
+    assert taichirod("run", "scenes/pinned.toml", "--out", str(out), "--quiet", *SHORT).returncode == 0
+    stale = out / "frames" / "frame_999999.vtu"
+    stale.write_text("an old run's frame")
+    p = taichirod("run", "scenes/pinned.toml", "--out", str(out), "--quiet", *SHORT)
+    assert p.returncode == 2 and "holds another run" in p.stderr and "--overwrite" in p.stderr
+    assert len(p.stderr.strip().splitlines()) == 1 and stale.exists()       # nothing touched
+    p = taichirod("run", "scenes/pinned.toml", "--out", str(out), "--quiet", "--overwrite", *SHORT)
+    assert p.returncode == 0 and not stale.exists() and (out / "series.pvd").exists()

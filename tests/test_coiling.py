@@ -130,3 +130,17 @@ def test_steady_coil_takes_the_records_from_two_loops_on():
     s = coiling.steady_coil(rows, rod=0)
     assert s == {"R": pytest.approx(4.0), "sd": pytest.approx(np.sqrt(2 / 3)), "n": 3}
     assert coiling.steady_coil(rows[:2], rod=0)["n"] == 0 and np.isnan(coiling.steady_coil(rows[:2])["R"])
+
+
+def test_a_study_keeps_each_finished_feed_and_a_rerun_skips_it(tmp_path):
+    # coiling.csv is rewritten as each feed ends (once it was written only at the end, so
+    # Ctrl-C lost every finished feed); a rerun with the same parameters skips those feeds.
+    first = coiling_study(tmp_path, heights=(1.6,), fed=2.0, beads_per_Lg=2, samples=4)
+    with open(tmp_path / "coiling.csv") as f:
+        assert [r["H_over_Lg"] for r in csv.DictReader(f)] == ["1.6"]
+    again = coiling_study(tmp_path, heights=(1.6, 1.8), fed=2.0, beads_per_Lg=2, samples=4)
+    assert again[0]["wall_s"] == pytest.approx(first[0]["wall_s"], rel=1e-5)   # read back, not rerun
+    assert again[0]["contact_over_Lg"] == pytest.approx(first[0]["contact_over_Lg"], rel=1e-5)
+    assert [r["H_over_Lg"] for r in again] == [1.6, 1.8]
+    with pytest.raises(ValueError, match="other parameters"):
+        coiling_study(tmp_path, heights=(1.6,), fed=3.0, beads_per_Lg=2, samples=4)

@@ -11,7 +11,10 @@ so its Model has L_over_Lg = fed.
 from __future__ import annotations
 
 import csv
+import io
+import json
 import multiprocessing
+import os
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -125,6 +128,8 @@ def coiling_study(out_dir, heights=(1.0, 2.0, 4.0), L_over_Lg=(), fed: float = 2
                          interpenetration of the run / sigma)
     out_dir/coiling.png  R / L_g against H / L_g and against L / L_g
 
+    coiling.csv is rewritten (atomically) as each feed ends, so an interrupted study keeps its
+    finished feeds, and a rerun with the same parameters (out/study.json) skips them.
     Returns the rows. Either sweep may be empty. Runs take ~fed L_g / (u dt) steps each: use
     a small ``fed`` or a coarse beads_per_Lg for a quick look. jobs > 1 runs the feeds in that
     many processes at once (one core each; Taichi does not spread one run over cores); with
@@ -132,19 +137,29 @@ def coiling_study(out_dir, heights=(1.0, 2.0, 4.0), L_over_Lg=(), fed: float = 2
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    done = _finished_feeds(out, {"fed": fed, "samples": samples, "integrator": integrator, "dt": dt,
+                                 "step": step, **model_options})
+    todo = [h for h in heights if h not in done]
     run = partial(feed_run, fed=fed, samples=samples, integrator=integrator, dt=dt, step=step,
                   **model_options)
-    if jobs > 1 and len(heights) > 1:
+
+    def finished(row):                                   # each feed is on disk once it ends
+        done[row["H_over_Lg"]] = row
+        write_csv(out / "coiling.csv", [done[h] for h in heights if h in done])
+
+    if jobs > 1 and len(todo) > 1:
         context = multiprocessing.get_context("spawn")   # a fresh Taichi runtime per process
-        with ProcessPoolExecutor(min(jobs, len(heights)), mp_context=context) as pool:
-            futures = {pool.submit(run, h): h for h in heights}
-            for k, done in enumerate(as_completed(futures), 1):
+        with ProcessPoolExecutor(min(jobs, len(todo)), mp_context=context) as pool:
+            futures = {pool.submit(run, h): h for h in todo}
+            for k, f in enumerate(as_completed(futures), 1):
+                finished(f.result())
                 if progress:
-                    print(f"feed from H/L_g = {futures[done]:g} done ({k}/{len(heights)})",
+                    print(f"feed from H/L_g = {futures[f]:g} done ({k}/{len(todo)})",
                           file=sys.stderr, flush=True)
-            rows = [f.result() for f in futures]           # in the order of heights
     else:
-        rows = [run(h, progress=progress) for h in heights]
+        for h in todo:
+            finished(run(h, progress=progress))
+    rows = [done[h] for h in heights]
     if len(L_over_Lg):
         rows += push_run(L_over_Lg, N=push_N, integrator=integrator, dt=dt, progress=progress)
     write_csv(out / "coiling.csv", rows)
@@ -152,12 +167,40 @@ def coiling_study(out_dir, heights=(1.0, 2.0, 4.0), L_over_Lg=(), fed: float = 2
     return rows
 
 
+def _finished_feeds(out: Path, parameters: dict) -> dict:
+    """{H_over_Lg: row} of the feeds already in out/coiling.csv from a study with the same
+    parameters (out/study.json), which a rerun skips; a folder of another study is refused."""
+    meta = out / "study.json"
+    parameters = json.loads(json.dumps(parameters, default=float))
+    if meta.exists() and json.loads(meta.read_text()) != parameters:
+        raise ValueError(f"--out: {out} holds a coiling study with other parameters "
+                         f"({meta.name}); use another folder")
+    _atomic_write(meta, json.dumps(parameters, indent=1))
+    if not (out / "coiling.csv").exists():
+        return {}
+    with open(out / "coiling.csv", newline="") as f:
+        rows = [{k: (v if k == "kind" else int(v) if k in ("steps", "steady_records") else float(v))
+                 for k, v in row.items()} for row in csv.DictReader(f)]
+    return {row["H_over_Lg"]: row for row in rows if row["kind"] == "feed"}
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    """Write text to path so that a reader (or a crash) sees the old file or the new, whole."""
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "w", newline="") as f:
+        f.write(text)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
 def write_csv(path: Path, rows: list[dict]) -> None:
-    with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=COLUMNS)
-        w.writeheader()
-        for row in rows:
-            w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()})
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=COLUMNS)
+    w.writeheader()
+    for row in rows:
+        w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()})
+    _atomic_write(path, buf.getvalue())
 
 
 def plot(rows: list[dict], path: Path) -> None:
