@@ -9,6 +9,7 @@ loop-to-loop spread (observers/coiling.steady_coil). Writes benchmarks/results/c
 (after each run, so an interrupted run keeps what it has) and coiling.png, and prints a table.
 
     python benchmarks/bench_coiling.py [--quick] [--ab2]
+    python benchmarks/bench_coiling.py --ensemble 6 [--beads-per-Lg 4]   # the run-to-run spread
 """
 from __future__ import annotations
 
@@ -31,9 +32,9 @@ OUT = HERE / "results"
 H, FED, SAMPLES, K_EX = 3.0, 40.0, 50, 3.0
 
 
-def feed(integrator="incremental", beads_per_Lg=4, step=0.025, drag=1.0, passes=1, fed=FED):
+def feed(integrator="incremental", beads_per_Lg=4, step=0.025, drag=1.0, passes=1, fed=FED, seed=0):
     """One feed; step = u dt / b0 of the incremental solver. Returns its record."""
-    model = coil_model(fed=fed, beads_per_Lg=beads_per_Lg, k_ex_ratio=K_EX)
+    model = coil_model(fed=fed, beads_per_Lg=beads_per_Lg, k_ex_ratio=K_EX, seed=seed)
     coil = CoilingObserver()
     options = ({"dt": step * model.b0 / model.u, "drag": drag, "passes": passes}
                if integrator == "incremental" else None)
@@ -46,7 +47,7 @@ def feed(integrator="incremental", beads_per_Lg=4, step=0.025, drag=1.0, passes=
     s = steady_coil(coil.rows)
     return {"integrator": integrator, "beads_per_Lg": beads_per_Lg, "fed_over_Lg": fed,
             "step_over_b0": step if integrator == "incremental" else None,
-            "Q": 10.0 / drag if drag > 0 else float("inf"), "passes": passes,
+            "Q": 10.0 / drag if drag > 0 else float("inf"), "passes": passes, "seed": seed,
             "R_over_Lg": s["R"] / L_g, "sd_over_Lg": s["sd"] / L_g, "steady_records": s["n"],
             "n_loops": coil.rows[-1]["n_loops"], "contact_over_Lg": coil.rows[-1]["contact_length"] / L_g,
             "steps": sim.state.steps, "wall_s": wall, "stepping_s": sim.wall_s,
@@ -103,13 +104,42 @@ def plot(runs, ref, path):
     plt.close(fig)
 
 
+def ensemble(members: int, beads_per_Lg: int) -> None:
+    """The same feed, its step u dt = L_g / 160 stretched by 2% per member (member k: (1 + 0.02 k),
+    seed k): R's run-to-run spread, the error bar of one run's R, and the ensemble mean with its
+    standard error. (The seed alone changes nothing: the initial noise, on the 2 hanging beads,
+    has decayed before the string lands.)"""
+    runs = []
+    path = OUT / f"coiling_ensemble_bpl{beads_per_Lg}.json"
+    for seed in range(members):
+        runs.append(feed(beads_per_Lg=beads_per_Lg, step=0.025 * beads_per_Lg / 4 * (1 + 0.02 * seed),
+                         seed=seed))
+        r = runs[-1]
+        print(f"member {seed}: R/L_g {r['R_over_Lg']:.4f} (sd {r['sd_over_Lg']:.3f}, {r['steady_records']} "
+              f"records), loops {r['n_loops']:.2f}, contact/L_g {r['contact_over_Lg']:.3f}, {r['wall_s']:.1f} s",
+              flush=True)
+        R = np.array([x["R_over_Lg"] for x in runs])
+        summary = {"beads_per_Lg": beads_per_Lg, "members": len(runs), "R_mean": R.mean(),
+                   "R_run_sd": R.std(ddof=1) if len(R) > 1 else None,
+                   "R_sem": R.std(ddof=1) / np.sqrt(len(R)) if len(R) > 1 else None,
+                   "runs": [{k: v for k, v in x.items() if k != "rows"} for x in runs]}
+        path.write_text(json.dumps(summary, default=float, indent=1))
+    print(f"{beads_per_Lg} beads per L_g, {members} members: R/L_g = {summary['R_mean']:.4f} "
+          f"+- {summary['R_sem']:.4f} (standard error; one run's sd {summary['R_run_sd']:.4f}); wrote {path}")
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--quick", action="store_true", help="two 12 L_g feeds (a check of the script)")
     p.add_argument("--ab2", action="store_true", help="rerun the AB2 reference (~10 minutes)")
+    p.add_argument("--ensemble", type=int, default=0, help="instead: an ensemble of this many "
+                   "members of one feed (steps 2%% apart)")
+    p.add_argument("--beads-per-Lg", type=int, default=4, help="with --ensemble: the resolution")
     args = p.parse_args()
     runtime.init()
     OUT.mkdir(exist_ok=True)
+    if args.ensemble:
+        return ensemble(args.ensemble, args.beads_per_Lg)
     ref = json.loads(AB2.read_text()) if AB2.exists() and not args.quick else None
     if args.ab2:
         ref = feed("ab2")

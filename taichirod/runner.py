@@ -14,6 +14,7 @@ import json
 import math
 import shutil
 import time
+from importlib import metadata
 from pathlib import Path
 
 import numpy as np
@@ -78,6 +79,13 @@ def describe(model: Model) -> dict:
             "terms": model.terms.names()}
 
 
+def versions() -> dict:
+    """The versions a run's numbers depend on (with the scene and its seed: reproducible)."""
+    import taichi as ti
+    return {"taichirod": metadata.version("taichirod"), "taichi": ".".join(map(str, ti.__version__)),
+            "numpy": np.__version__}
+
+
 def _write_summary(path: Path, summary: dict) -> None:
     path.write_text(json.dumps(summary, indent=2, default=float))
 
@@ -110,6 +118,7 @@ def run_scene(scene, out_dir, progress: bool = False, extra_observers=(), overwr
         observers.append(VTKObserver(out, scene.output.fields))
     sim = build_simulation(scene, observers)
     summary = {
+        "versions": versions(),
         "scene": scene.model_dump(mode="json"),
         "model": describe(sim.model),
         "integrator": {"name": sim.integrator.name, "dt": sim.dt,

@@ -244,3 +244,19 @@ def test_a_rerun_into_a_run_folder_is_refused_unless_overwritten(tmp_path):
     assert len(p.stderr.strip().splitlines()) == 1 and stale.exists()       # nothing touched
     p = taichirod("run", "scenes/pinned.toml", "--out", str(out), "--quiet", "--overwrite", *SHORT)
     assert p.returncode == 0 and not stale.exists() and (out / "series.pvd").exists()
+
+
+def test_same_scene_and_seed_give_byte_identical_files(tmp_path):
+    # Reproducibility: everything but the timings in summary.json is the same, byte for byte;
+    # summary.json records the seed (in the scene) and the versions.
+    outs = [tmp_path / "a", tmp_path / "b"]
+    for out in outs:
+        assert taichirod("run", "scenes/pinned.toml", "--out", str(out), "--quiet", *SHORT).returncode == 0
+    files = sorted(p.relative_to(outs[0]) for p in outs[0].rglob("*") if p.is_file() and p.name != "summary.json")
+    assert len(files) >= 4
+    for f in files:
+        assert (outs[0] / f).read_bytes() == (outs[1] / f).read_bytes(), f
+    s = [json.loads((out / "summary.json").read_text()) for out in outs]
+    drop = ("wall_s", "compile_s", "total_s")
+    assert {k: v for k, v in s[0].items() if k not in drop} == {k: v for k, v in s[1].items() if k not in drop}
+    assert s[0]["scene"]["seed"] == 0 and s[0]["versions"]["taichi"].startswith("1.7")

@@ -197,3 +197,25 @@ def test_readme_documents_every_key():
     readme = (ROOT / "README.md").read_text()
     missing = [k for k in keys(Scene) if f"`{k}`" not in readme]
     assert not missing, f"README.md does not document {missing}"
+
+
+@pytest.mark.parametrize("key, value", [
+    ("integrator.dt", "inf"), ("sweep.mu", "[nan]"), ("rod.length", "inf"), ("rod.k_b", "inf"),
+    ("protocol.wait_factor", "inf"), ("protocol.settle", "inf"), ("output.every", "inf"),
+    ("gravity.L_over_Lg", "-inf"), ("render.camera.position", "[nan, 0, 0]"), ("integrator.drag", "inf"),
+])
+def test_inf_and_nan_are_refused_naming_the_key(key, value):
+    # once: dt = inf ran 0 steps and exited 0, mu = nan ran and reported P, rod.length = inf
+    # raised an OverflowError traceback, a NaN camera wrote a blank PNG
+    with pytest.raises(SceneError) as e:
+        load_scene(ROOT / "scenes" / "pinned.toml", [f"{key}={value}"])
+    msg = str(e.value)
+    assert "\n" not in msg and f"{key}: must be a finite number" in msg, msg
+
+
+def test_a_non_utf8_include_is_reported_against_itself(tmp_path):
+    # once reported against the including file
+    (tmp_path / "bad.toml").write_bytes(b"[rod]\nN = 30 # \xff\n")
+    main = write(tmp_path, 'include = "bad.toml"\n')
+    with pytest.raises(SceneError, match=r"^bad.toml: not UTF-8 text \(byte 15\)"):
+        load_scene(main, [])

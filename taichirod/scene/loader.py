@@ -31,6 +31,8 @@ def _read(path: Path, seen: tuple = ()) -> dict:
         data = tomllib.loads(path.read_text())
     except OSError as e:
         raise SceneError(f"{path}: cannot read the scene file: {e.strerror}")
+    except UnicodeDecodeError as e:
+        raise SceneError(f"{path.name}: not UTF-8 text (byte {e.start}); a scene file is TOML in UTF-8")
     except tomllib.TOMLDecodeError as e:
         raise SceneError(f"{path.name}: not valid TOML: {e}")
     inc = data.pop("include", [])

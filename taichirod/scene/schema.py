@@ -16,7 +16,7 @@ POINT_FIELDS = ("velocity", "force", "contact", "friction", "curvature")
 
 
 class Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
 
 
 class Rod(Strict):
@@ -117,7 +117,7 @@ class Integrator(Strict):
                        "implicit integrator, a fraction of L [-]")
     dt_init: Optional[float] = Field(None, gt=0, description="implicit: first time step "
                                      "[2 b0 / u]")
-    drag: float = Field(1.0, ge=0, allow_inf_nan=False, description="incremental: the factor "
+    drag: float = Field(1.0, ge=0, description="incremental: the factor "
                         "on the drag gamma; 1 the model's dynamics, 0 the quasi-static limit "
                         "(Q / drag is the effective Q) [-]")
     eps: float = Field(1e-6, gt=0, lt=1, description="incremental: the creep length that "
