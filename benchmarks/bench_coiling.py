@@ -10,6 +10,7 @@ loop-to-loop spread (observers/coiling.steady_coil). Writes benchmarks/results/c
 
     python benchmarks/bench_coiling.py [--quick] [--ab2]
     python benchmarks/bench_coiling.py --ensemble 6 [--beads-per-Lg 4]   # the run-to-run spread
+    python benchmarks/bench_coiling.py --fixed-diameter   # refinement at a fixed string thickness
 """
 from __future__ import annotations
 
@@ -19,6 +20,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from scipy.optimize import brentq
 
 from taichirod import runtime
 from taichirod.observers.coiling import CoilingObserver, steady_coil
@@ -32,9 +34,12 @@ OUT = HERE / "results"
 H, FED, SAMPLES, K_EX = 3.0, 40.0, 50, 3.0
 
 
-def feed(integrator="incremental", beads_per_Lg=4, step=0.025, drag=1.0, passes=1, fed=FED, seed=0):
-    """One feed; step = u dt / b0 of the incremental solver. Returns its record."""
-    model = coil_model(fed=fed, beads_per_Lg=beads_per_Lg, k_ex_ratio=K_EX, seed=seed)
+def feed(integrator="incremental", beads_per_Lg=4, step=0.025, drag=1.0, passes=1, fed=FED, seed=0,
+         diameter_over_Lg=0.0):
+    """One feed; step = u dt / b0 of the incremental solver; diameter_over_Lg: the contact
+    diameter held fixed (0: b0, which thins the string as it is refined). Returns its record."""
+    model = coil_model(fed=fed, beads_per_Lg=beads_per_Lg, k_ex_ratio=K_EX, seed=seed,
+                       diameter_over_Lg=diameter_over_Lg)
     coil = CoilingObserver()
     options = ({"dt": step * model.b0 / model.u, "drag": drag, "passes": passes}
                if integrator == "incremental" else None)
@@ -48,6 +53,7 @@ def feed(integrator="incremental", beads_per_Lg=4, step=0.025, drag=1.0, passes=
     return {"integrator": integrator, "beads_per_Lg": beads_per_Lg, "fed_over_Lg": fed,
             "step_over_b0": step if integrator == "incremental" else None,
             "Q": 10.0 / drag if drag > 0 else float("inf"), "passes": passes, "seed": seed,
+            "diameter_over_Lg": 2.0 * model.sigma / L_g,
             "R_over_Lg": s["R"] / L_g, "sd_over_Lg": s["sd"] / L_g, "steady_records": s["n"],
             "n_loops": coil.rows[-1]["n_loops"], "contact_over_Lg": coil.rows[-1]["contact_length"] / L_g,
             "steps": sim.state.steps, "wall_s": wall, "stepping_s": sim.wall_s,
@@ -128,6 +134,41 @@ def ensemble(members: int, beads_per_Lg: int) -> None:
           f"+- {summary['R_sem']:.4f} (standard error; one run's sd {summary['R_run_sd']:.4f}); wrote {path}")
 
 
+def fixed_diameter() -> None:
+    """The resolution series with the contact diameter held at L_g / 4 (the 4-beads-per-L_g
+    string's): R against beads per L_g at u dt = L_g / 160, a Richardson extrapolation of the
+    finest three (order fitted), and coarser steps at 8 beads per L_g (the fast setting)."""
+    path = OUT / "coiling_fixed_diameter.json"
+    runs = []
+    todo = ([dict(beads_per_Lg=b, step=0.025 * b / 4) for b in (4, 6, 8, 12, 16)]
+            + [dict(beads_per_Lg=8, step=s) for s in (0.1, 0.2)])
+    for kw in todo:
+        runs.append(feed(diameter_over_Lg=0.25, **kw))
+        r = runs[-1]
+        print(f"{r['beads_per_Lg']:3d} beads per L_g, u dt/b0 {r['step_over_b0']:g}: R/L_g {r['R_over_Lg']:.4f} "
+              f"(sd {r['sd_over_Lg']:.3f}), loops {r['n_loops']:.2f}, contact/L_g {r['contact_over_Lg']:.3f}, "
+              f"overlap {max(x['overlap_max'] for x in r['rows']) / (0.125 * 4):.3f} sigma, {r['wall_s']:.1f} s", flush=True)
+        path.write_text(json.dumps({"runs": [{k: v for k, v in x.items() if k != "rows"} for x in runs]},
+                                   default=float, indent=1))
+    series = sorted((r for r in runs if r["step_over_b0"] == 0.025 * r["beads_per_Lg"] / 4),
+                    key=lambda r: r["beads_per_Lg"])
+    h = np.array([1.0 / r["beads_per_Lg"] for r in series[-3:]])
+    R = np.array([r["R_over_Lg"] for r in series[-3:]])
+    ratio = (R[0] - R[1]) / (R[1] - R[2])            # = (h0^p - h1^p) / (h1^p - h2^p) for R = R_inf + C h^p
+    f = lambda q: (h[0] ** q - h[1] ** q) / (h[1] ** q - h[2] ** q) - ratio     # noqa: E731
+    if f(0.5) * f(8.0) < 0:
+        p = brentq(f, 0.5, 8.0)
+        R_inf = R[2] - (R[1] - R[2]) * h[2] ** p / (h[1] ** p - h[2] ** p)
+    else:                                             # not in the asymptotic range
+        p, R_inf = None, R[2]
+    out = {"runs": [{k: v for k, v in x.items() if k != "rows"} for x in runs],
+           "richardson": {"beads_per_Lg": [r["beads_per_Lg"] for r in series[-3:]], "order": p,
+                          "R_inf": R_inf, "error_estimate": abs(R_inf - R[2])}}
+    path.write_text(json.dumps(out, default=float, indent=1))
+    print(f"Richardson from {out['richardson']['beads_per_Lg']} beads per L_g: order {p}, "
+          f"R/L_g -> {R_inf:.4f} (finest within {abs(R_inf - R[2]):.4f}); wrote {path}")
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--quick", action="store_true", help="two 12 L_g feeds (a check of the script)")
@@ -135,11 +176,15 @@ def main():
     p.add_argument("--ensemble", type=int, default=0, help="instead: an ensemble of this many "
                    "members of one feed (steps 2%% apart)")
     p.add_argument("--beads-per-Lg", type=int, default=4, help="with --ensemble: the resolution")
+    p.add_argument("--fixed-diameter", action="store_true", help="instead: refine at a fixed contact "
+                   "diameter L_g / 4 (4 to 16 beads per L_g, ~20 minutes)")
     args = p.parse_args()
     runtime.init()
     OUT.mkdir(exist_ok=True)
     if args.ensemble:
         return ensemble(args.ensemble, args.beads_per_Lg)
+    if args.fixed_diameter:
+        return fixed_diameter()
     ref = json.loads(AB2.read_text()) if AB2.exists() and not args.quick else None
     if args.ab2:
         ref = feed("ab2")

@@ -109,7 +109,7 @@ def cmd_study(args) -> int:
     from .studies.coiling import coiling_study
     rows = coiling_study(args.out, heights=args.heights, L_over_Lg=args.L_over_Lg or (),
                          fed=args.fed, samples=args.samples, integrator=args.integrator,
-                         step=args.step, Q=args.Q,
+                         step=args.step, Q=args.Q, diameter_over_Lg=args.diameter_over_Lg,
                          progress=not args.quiet and sys.stderr.isatty(), jobs=args.jobs,
                          beads_per_Lg=args.beads_per_Lg, mu=args.mu, k_ex_ratio=args.k_ex_ratio)
     for r in rows:
@@ -288,6 +288,9 @@ def parser() -> argparse.ArgumentParser:
                     help="time integrator (default incremental: each step an energy minimum)")
     st.add_argument("--step", type=_positive, default=0.025,
                     help="incremental: the step u dt / b0 (default 0.025)")
+    st.add_argument("--diameter-over-Lg", dest="diameter_over_Lg", type=_nonnegative, default=0.0,
+                    help="contact diameter of the string / L_g, held as --beads-per-Lg refines "
+                    "(default 0: one bond b0, so refining also thins the string)")
     st.add_argument("--Q", type=_positive, default=10.0,
                     help="Q = m g / (gamma u), weight-driven over feed speed (default 10)")
     st.add_argument("--jobs", type=_count, default=1, help="feeds run at once, one process and "

@@ -61,6 +61,7 @@ class Model:
     clamp_factor: float = 1.0    # k_b at the clamp vertex / k_b: 1 paper, 2 second order (forces/bend.py)
     initial: str = "straight"    # straight | buckled (the linear-theory pinned shape)
     eps_start: float = 0.0       # strain of the clamp at t = 0 [-]
+    diameter: float = 0.0        # contact diameter 2 sigma [2 b0]; 0: b0 (the paper's touching beads)
 
     @property
     def R(self) -> int:
@@ -72,8 +73,14 @@ class Model:
 
     @property
     def sigma(self) -> float:
-        """Bead radius sigma = b0 / 2."""
-        return 0.5 * self.b0
+        """Bead radius sigma = b0 / 2 (the paper's), or diameter / 2 where one is given."""
+        return 0.5 * (self.diameter or self.b0)
+
+    @property
+    def chain_gap(self) -> int:
+        """Smallest |i - j| of a pair that excludes volume: 2 for the paper's beads (2 sigma =
+        b0); beads thicker than b0 skip their neighbours closer than 2 sigma along the chain."""
+        return max(2, int(math.floor(2.0 * self.sigma / self.b0 + 1e-9)) + 1)
 
     @property
     def y_c(self) -> float:
@@ -196,6 +203,7 @@ def paper_model(
     eps_start: float = 0.0,
     clamp: str = "paper",
     noise: float = 1e-4,
+    diameter: float = 0.0,
 ) -> Model:
     """The paper's strip from its dimensionless groups.
 
@@ -227,7 +235,7 @@ def paper_model(
         mu=mu, mu_k=tuple(mu_k_ratio * m for m in mu), L_over_Lg=G,
         v_th=math.inf if v_th is None else float(v_th),
         delta_x=noise * b0, seed=seed, initial=initial, eps_start=eps_start,
-        clamp_factor=CLAMP_FACTORS[clamp],
+        clamp_factor=CLAMP_FACTORS[clamp], diameter=diameter,
     )
 
 
@@ -242,4 +250,4 @@ def from_scene(scene) -> Model:
         k_b=rod.k_b, k_st=rod.k_st, k_ex=scene.self_contact.k_ex, eps_LJ=rod.eps_LJ,
         self_contact=scene.self_contact.enabled, substrate=sub.enabled, v_th=sub.v_th,
         seed=scene.seed, initial=rod.initial, eps_start=scene.protocol.eps_start,
-        clamp=rod.clamp, noise=rod.noise)
+        clamp=rod.clamp, noise=rod.noise, diameter=rod.diameter)

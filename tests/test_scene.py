@@ -25,6 +25,7 @@ eps_LJ = 0.1
 initial = "buckled"
 clamp = "second_order"
 noise = 2e-4
+diameter = 0.8
 [substrate]
 enabled = false
 mu = 0.4

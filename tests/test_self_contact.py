@@ -18,17 +18,17 @@ def crumpled(N, dim, rng, step=0.3, scale=1.0):
     return scale * np.vstack([np.zeros(dim), np.cumsum(s, axis=0)])
 
 
-def brute_pairs(x, cutoff):
-    """All pairs i < j - 1 closer than cutoff, by numpy over every pair."""
+def brute_pairs(x, cutoff, gap=2):
+    """All pairs i <= j - gap closer than cutoff, by numpy over every pair."""
     d = np.linalg.norm(x[:, None] - x[None], axis=-1)
-    i, j = np.nonzero(np.triu(d < cutoff, k=2))
+    i, j = np.nonzero(np.triu(d < cutoff, k=gap))
     return set(zip(i.tolist(), j.tolist()))
 
 
-def reference_force(x, k_ex, sigma):
-    """SM Eq. (4) summed over every pair by numpy."""
+def reference_force(x, k_ex, sigma, gap=2):
+    """SM Eq. (4) summed over every pair |i - j| >= gap by numpy."""
     f = np.zeros_like(x)
-    for i, j in brute_pairs(x, 2 * sigma):
+    for i, j in brute_pairs(x, 2 * sigma, gap):
         d = x[i] - x[j]
         r = np.linalg.norm(d)
         p = -k_ex * (r - 2 * sigma) * d / r
@@ -80,6 +80,29 @@ def test_both_searches_give_the_reference_force_and_energy(dim, small_chain, rng
         c = x - x.mean(axis=0)
         torque = np.cross(c, f) if dim == 3 else c[:, 0] * f[:, 1] - c[:, 1] * f[:, 0]
         np.testing.assert_allclose(torque.sum(axis=0), 0.0, atol=1e-10 * scale)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_beads_thicker_than_b0_skip_their_chain_neighbours(dim, rng):
+    # A contact diameter 2 sigma = 3 b0 (Model.diameter; a string whose thickness is held
+    # while b0 is refined): pairs |i - j| >= chain_gap = 4 exclude volume, closer neighbours
+    # along the chain do not (a straight chain, 3 b0 between beads i and i + 3, is free of
+    # contact); both searches against SM Eq. (4) summed by numpy over those pairs.
+    from taichirod.model import paper_model
+    model = paper_model(N=60, dim=dim, diameter=1.5)               # b0 = 0.5
+    assert model.sigma == 0.75 and model.chain_gap == 4
+    state = State(model)
+    straight = np.zeros((model.N, dim))
+    straight[:, 1] = model.b0 * np.arange(model.N)
+    x = crumpled(model.N, dim, rng, step=model.b0)
+    f_ref = reference_force(x, model.k_ex, model.sigma, gap=4)
+    assert np.abs(f_ref).max() > 0
+    for method in excluded_volume.METHODS:
+        search = Search(model, state, method)
+        f, e = search(straight)
+        assert e == 0.0 and not f.any()
+        f, e = search(x)
+        np.testing.assert_allclose(f, f_ref, rtol=0, atol=1e-12 * np.abs(f_ref).max(), err_msg=method)
 
 
 @pytest.mark.parametrize("dim", [2, 3])

@@ -1,4 +1,5 @@
-"""A Verlet list of the bead pairs |i - j| >= 2 closer than 2 sigma + skin, built from a cell list.
+"""A Verlet list of the bead pairs |i - j| >= chain_gap (2 for the paper's beads) closer than
+2 sigma + skin, built from a cell list.
 
 Each rod's beads are binned into cubic cells of side 2 sigma + skin, hashed into
 2^k >= 2N buckets (the domain is unbounded, the grid is sparse); a pair within the
@@ -71,6 +72,7 @@ class NeighbourList:
         pair_i, pair_j, n_pairs, overflow, builds = (self.pair_i, self.pair_j, self.n_pairs,
                                                      self.overflow, self.builds)
         N, D, cap, mask = self.N, self.D, self.capacity, self.n_buckets - 1
+        gap = self.state.model.chain_gap
         side, cut2, hs2 = self.cutoff, self.cutoff**2, self.half_skin**2
 
         @ti.func
@@ -101,7 +103,7 @@ class NeighbourList:
                         q //= 3
                     j = head[r, bucket(c)]
                     while j >= 0:
-                        if j > i + 1 and (cell[r, j] == c).all():
+                        if j >= i + gap and (cell[r, j] == c).all():
                             if (x[r, i] - x[r, j]).norm_sqr() < cut2:
                                 if n < cap:
                                     pair_i[r, n] = i

@@ -1,4 +1,5 @@
 """Excluded volume, SM Eq. (4): U_ex = k_ex/2 sum_{|i-j|>=2} (r_ij - 2 sigma)^2 Theta(2 sigma - r_ij),
+(|i-j| >= Model.chain_gap for beads thicker than b0),
 F_i = -dU_ex/dr_i = -k_ex sum_j (r_ij - 2 sigma) Theta(2 sigma - r_ij) n_ij.
 
 Two searches for the pairs, chosen by N: all pairs, O(N^2) per step, for N <= ALL_PAIRS_MAX_N
@@ -23,7 +24,7 @@ def default_method(N: int) -> str:
 
 def build(model, state, method: str | None = None):
     x, f = state.x, state.f
-    N, k_ex, d0 = model.N, model.k_ex, 2.0 * model.sigma
+    N, k_ex, d0, gap = model.N, model.k_ex, 2.0 * model.sigma, model.chain_gap
     method = default_method(N) if method is None else method
     if method not in METHODS:
         raise ValueError(f"excluded volume: unknown pair search {method!r} (choose from {METHODS})")
@@ -48,7 +49,7 @@ def build(model, state, method: str | None = None):
         def each_pair(r, with_force: ti.template()) -> ti.f64:
             e = 0.0
             for i in range(N):
-                for j in range(i + 2, N):
+                for j in range(i + gap, N):
                     e += pair(r, i, j, with_force)
             return e
     else:

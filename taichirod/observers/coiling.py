@@ -25,12 +25,12 @@ COLUMNS = ["contact_length", "n_loops", "coil_radius", "overlap_max"]
 TWO_PI = 2.0 * np.pi
 
 
-def max_interpenetration(x: np.ndarray, sigma: float) -> float:
-    """max(2 sigma - |r_i - r_j|, 0) over the pairs |i - j| >= 2 of one rod's beads x [N, D]."""
+def max_interpenetration(x: np.ndarray, sigma: float, gap: int = 2) -> float:
+    """max(2 sigma - |r_i - r_j|, 0) over the pairs |i - j| >= gap of one rod's beads x [N, D]."""
     if not np.isfinite(x).all():
         return float("nan")
     pairs = cKDTree(x).query_pairs(2.0 * sigma, output_type="ndarray")
-    pairs = pairs[np.abs(pairs[:, 0] - pairs[:, 1]) >= 2]
+    pairs = pairs[np.abs(pairs[:, 0] - pairs[:, 1]) >= gap]
     if len(pairs) == 0:
         return 0.0
     r = np.linalg.norm(x[pairs[:, 0]] - x[pairs[:, 1]], axis=1)
@@ -92,7 +92,7 @@ def coiling_rows(snap: Snapshot, model) -> list[dict]:
         else:                                 # the prescribed beads are straight and vertical
             loops, radius = tangent_turns(x), float("nan")
         out.append({"contact_length": float(touching.sum() * model.b0), "n_loops": loops,
-                    "coil_radius": radius, "overlap_max": max_interpenetration(x, model.sigma)})
+                    "coil_radius": radius, "overlap_max": max_interpenetration(x, model.sigma, model.chain_gap)})
     return out
 
 

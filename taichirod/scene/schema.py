@@ -36,6 +36,9 @@ class Rod(Strict):
         "second_order, 2 k_b (half a Voronoi length: an O((b0/L)^2) clamp error, forces/bend.py)")
     noise: float = Field(1e-4, ge=0, lt=1, description="amplitude delta_x / b0 of the uniform "
                          "initial x noise of the straight chain; also the P-state tolerance [-]")
+    diameter: float = Field(0.0, ge=0, description="contact diameter 2 sigma of the beads [2 b0]; "
+                            "0: the bond b0 (the paper's); larger, pairs closer than it along "
+                            "the chain are skipped, so the thickness holds as N refines")
 
 
 class Substrate(Strict):

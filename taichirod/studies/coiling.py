@@ -41,7 +41,7 @@ COLUMNS = ["kind", "H_over_Lg", "L_over_Lg", "R_over_Lg", "n_loops", "contact_ov
 
 def coil_model(fed: float = 20.0, L_g: float = 4.0, beads_per_Lg: int = 8, Q: float = 10.0,
                mu: float = 0.2, mu_k_ratio: float = 0.8, dim: int = 3,
-               k_ex_ratio: float = K_EX_RATIO, seed: int = 0) -> Model:
+               k_ex_ratio: float = K_EX_RATIO, seed: int = 0, diameter_over_Lg: float = 0.0) -> Model:
     """A string of length fed L_g for a feed: L_g [2 b0], b0 = L_g / beads_per_Lg, the bending
     stiffness from Q (EI = Q gamma' u L_g^3), EA / EI the paper's, k_ex = k_ex_ratio k_b / b0^2."""
     b0 = L_g / beads_per_Lg
@@ -52,7 +52,8 @@ def coil_model(fed: float = 20.0, L_g: float = 4.0, beads_per_Lg: int = 8, Q: fl
     k_st = 2.5 * k_b                                    # the paper's EA / EI
     k_ex = k_ex_ratio * k_b * (B0_PAPER / b0) ** 3      # model k_ex b0^2 / k_b = k_ex_ratio
     return paper_model(N=N, length=(N - 2) * b0, dim=dim, mu=(mu,), mu_k_ratio=mu_k_ratio,
-                       L_over_Lg=((N - 2) * b0 / L_g,), k_b=k_b, k_st=k_st, k_ex=k_ex, seed=seed)
+                       L_over_Lg=((N - 2) * b0 / L_g,), k_b=k_b, k_st=k_st, k_ex=k_ex, seed=seed,
+                       diameter=diameter_over_Lg * L_g)
 
 
 STEP = 0.025
@@ -119,7 +120,7 @@ def coiling_study(out_dir, heights=(1.0, 2.0, 4.0), L_over_Lg=(), fed: float = 2
                   samples: int = 100, progress: bool = False, jobs: int = 1,
                   **model_options) -> list[dict]:
     """Sweep the feeding height H / L_g (one feed each, to ``fed`` L_g; model_options go to
-    coil_model: L_g, beads_per_Lg, Q, mu, dim, ...) and L / L_g (one batched push of the
+    coil_model: L_g, beads_per_Lg, Q, mu, dim, diameter_over_Lg, ...) and L / L_g (one batched push of the
     paper's 3D case with push_N beads), and write
 
     out_dir/coiling.csv  one row per run: COLUMNS (R_over_Lg: the steady coil radius / L_g,
