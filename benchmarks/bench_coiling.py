@@ -150,23 +150,31 @@ def fixed_diameter() -> None:
               f"overlap {max(x['overlap_max'] for x in r['rows']) / (0.125 * 4):.3f} sigma, {r['wall_s']:.1f} s", flush=True)
         path.write_text(json.dumps({"runs": [{k: v for k, v in x.items() if k != "rows"} for x in runs]},
                                    default=float, indent=1))
+    out = summarise(runs)
+    path.write_text(json.dumps(out, default=float, indent=1))
+    c, f = out["converged"], out["richardson"]
+    print(f"Richardson from {f['beads_per_Lg']} beads per L_g: order {f['order']}, R/L_g -> {f['R_inf']}; "
+          f"from {c['beads_per_Lg']}: R/L_g = {c['R']:.4f} +- {c['half_range']:.4f} (mean, half range); wrote {path}")
+
+
+def summarise(runs: list[dict]) -> dict:
+    """Richardson R = R_inf + C h^p (h = 1 / beads per L_g) through the coarsest three of the
+    series, and the converged value: the mean and half range of the finest three."""
     series = sorted((r for r in runs if r["step_over_b0"] == 0.025 * r["beads_per_Lg"] / 4),
                     key=lambda r: r["beads_per_Lg"])
-    h = np.array([1.0 / r["beads_per_Lg"] for r in series[-3:]])
-    R = np.array([r["R_over_Lg"] for r in series[-3:]])
-    ratio = (R[0] - R[1]) / (R[1] - R[2])            # = (h0^p - h1^p) / (h1^p - h2^p) for R = R_inf + C h^p
+    h = np.array([1.0 / r["beads_per_Lg"] for r in series[:3]])
+    R = np.array([r["R_over_Lg"] for r in series[:3]])
+    ratio = (R[0] - R[1]) / (R[1] - R[2])            # = (h0^p - h1^p) / (h1^p - h2^p)
     f = lambda q: (h[0] ** q - h[1] ** q) / (h[1] ** q - h[2] ** q) - ratio     # noqa: E731
+    p = R_inf = None
     if f(0.5) * f(8.0) < 0:
         p = brentq(f, 0.5, 8.0)
         R_inf = R[2] - (R[1] - R[2]) * h[2] ** p / (h[1] ** p - h[2] ** p)
-    else:                                             # not in the asymptotic range
-        p, R_inf = None, R[2]
-    out = {"runs": [{k: v for k, v in x.items() if k != "rows"} for x in runs],
-           "richardson": {"beads_per_Lg": [r["beads_per_Lg"] for r in series[-3:]], "order": p,
-                          "R_inf": R_inf, "error_estimate": abs(R_inf - R[2])}}
-    path.write_text(json.dumps(out, default=float, indent=1))
-    print(f"Richardson from {out['richardson']['beads_per_Lg']} beads per L_g: order {p}, "
-          f"R/L_g -> {R_inf:.4f} (finest within {abs(R_inf - R[2]):.4f}); wrote {path}")
+    fine = np.array([r["R_over_Lg"] for r in series[-3:]])
+    return {"runs": [{k: v for k, v in x.items() if k != "rows"} for x in runs],
+            "richardson": {"beads_per_Lg": [r["beads_per_Lg"] for r in series[:3]], "order": p, "R_inf": R_inf},
+            "converged": {"beads_per_Lg": [r["beads_per_Lg"] for r in series[-3:]], "R": fine.mean(),
+                          "half_range": 0.5 * (fine.max() - fine.min())}}
 
 
 def main():
