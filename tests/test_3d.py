@@ -5,7 +5,7 @@ import numpy as np
 
 from conftest import probe
 from taichirod.integrators import make_integrator
-from taichirod.observers.base import SLIP, STICK
+from taichirod.friction import SLIP, STICK
 from taichirod.state import State
 
 

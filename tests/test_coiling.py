@@ -8,7 +8,8 @@ import pytest
 
 from taichirod.model import paper_model
 from taichirod.observers import coiling
-from taichirod.observers.base import FREE, STICK, Snapshot
+from taichirod.friction import FREE, STICK
+from taichirod.observers.base import Snapshot
 from taichirod.observers.observables import COLUMNS, ObservablesCSV
 from taichirod.studies.coiling import coiling_study
 

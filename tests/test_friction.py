@@ -6,7 +6,7 @@ import pytest
 
 from conftest import probe
 from taichirod.integrators import make_integrator
-from taichirod.observers.base import SLIP, STICK
+from taichirod.friction import SLIP, STICK
 
 MU, MU_K_RATIO = 0.5, 0.8
 

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 import pyvista as pv
 
-from taichirod.observers.base import FREE, SLIP, STICK, Snapshot
+from taichirod.friction import FREE, SLIP, STICK
+from taichirod.observers.base import Snapshot
 from taichirod.observers.vtk import SeriesWriter, VTKObserver, read_series
 from shapes import arc, helix
 

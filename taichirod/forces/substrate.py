@@ -4,7 +4,7 @@ T_j = -T~_j while |T~_j| <= mu N_j (stick), else -mu_k N_j T~_j / |T~_j| (slip),
 T~_j the in-plane part of the internal force. Must run after the internal terms."""
 import taichi as ti
 
-from ..observers.base import FREE, SLIP, STICK
+from ..friction import FREE, SLIP, STICK
 
 
 @ti.func

@@ -26,7 +26,7 @@ import taichi as ti
 from ..errors import SimulationError
 from ..forces import build_forces
 from ..forces.substrate import lj_normal, lj_stiffness
-from ..observers.base import FREE, SLIP, STICK
+from ..friction import FREE, SLIP, STICK
 from .contact_jacobian import ContactJacobian
 
 THRESHOLD = 3    # sliding with |T~| = mu N (reported as SLIP)

@@ -25,7 +25,7 @@ import taichi as ti
 
 from ..forces import build_forces
 from ..forces.substrate import lj_normal
-from ..observers.base import FREE, SLIP, STICK
+from ..friction import FREE, SLIP, STICK
 from .implicit import BackwardEuler, Count
 
 SLID = 1e-3          # a bead slid when its friction reached (1 - SLID) c_i: |u_t| > ~22 eps

@@ -9,8 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-FREE, STICK, SLIP = 0, 1, 2
-"""Friction state of a bead: not touching the substrate, static, kinetic."""
+from ..friction import FREE
 
 
 @dataclass(frozen=True)
