@@ -441,6 +441,18 @@ class BackwardEuler:
         """Overwrite state.f, f_s and friction with the forces of the active set."""
         self._publish_all()
 
+    @ti.func
+    def _start_step(self, r, dt, clamp_v):
+        """x_n <- x; the prescribed beads move on at clamp_v, the free ones by their last
+        velocity (Newton's first guess)."""
+        x, v, n_free = ti.static(self.state.x, self.state.v, self.state.n_free)
+        for i in range(self.model.N):
+            self.xn[r, i] = x[r, i]
+            if i >= n_free[r]:
+                x[r, i][1] += dt * clamp_v
+            else:
+                x[r, i] += dt * v[r, i]
+
     @ti.kernel
     def _advance(self, duration: ti.f64, clamp_v: ti.f64):
         x, v, n_free = ti.static(self.state.x, self.state.v, self.state.n_free)
@@ -450,13 +462,9 @@ class BackwardEuler:
             t = 0.0
             while t < duration * (1.0 - 1e-12):
                 dt = ti.min(self.h[r], duration - t)
+                self._start_step(r, dt, clamp_v)
                 for i in range(N):
-                    self.xn[r, i] = x[r, i]
                     self.visited[r, i] = 1 << self.mode[r, i]
-                    if i >= n_free[r]:
-                        x[r, i][1] += dt * clamp_v
-                    else:
-                        x[r, i] += dt * v[r, i]             # predictor: the last velocity
                 ok = 0                                     # 1 consistent, 2 chatter, 0 failed
                 failed = Count.REJECTED_FRICTION
                 passes = 0

@@ -322,15 +322,11 @@ class IncrementalMinimisation(BackwardEuler):
             t = 0.0
             while t < duration * (1.0 - 1e-12):
                 dt = ti.min(self.h[r], duration - t)
+                self._start_step(r, dt, clamp_v)
                 for i in range(N):
-                    self.xn[r, i] = x[r, i]
                     self.held[r, i] = 0
-                    if i >= n_free[r]:
-                        x[r, i][1] += dt * clamp_v
-                    else:
-                        x[r, i] += dt * v[r, i]             # predictor: the last velocity
-                        if x[r, i][1] < 0.9 * sig:          # not into the wall
-                            x[r, i][1] = self.xn[r, i][1]
+                    if i < n_free[r] and x[r, i][1] < 0.9 * sig:   # no first guess in the wall
+                        x[r, i][1] = self.xn[r, i][1]
                 self._lag(r)
                 ok = self._minimise(r, dt)
                 passes = 1
