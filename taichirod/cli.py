@@ -75,24 +75,24 @@ def _count(text: str) -> int:
     return int(text)
 
 
-def _positive(text: str) -> float:
+def _finite(text: str, low: float, inclusive: bool) -> float:
+    """A finite number above low (or at it, if inclusive), else an argparse error."""
     try:
         value = float(text)
     except ValueError:
-        value = -1.0
-    if not (value > 0 and math.isfinite(value)):
-        raise argparse.ArgumentTypeError(f"expected a positive finite number, got {text!r}")
+        value = math.nan
+    if not (math.isfinite(value) and (value >= low if inclusive else value > low)):
+        wanted = f"a finite number >= {low:g}" if inclusive else "a positive finite number"
+        raise argparse.ArgumentTypeError(f"expected {wanted}, got {text!r}")
     return value
+
+
+def _positive(text: str) -> float:
+    return _finite(text, 0.0, inclusive=False)
 
 
 def _nonnegative(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        value = -1.0
-    if not (value >= 0 and math.isfinite(value)):
-        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
-    return value
+    return _finite(text, 0.0, inclusive=True)
 
 
 def _floats(text: str) -> tuple[float, ...]:

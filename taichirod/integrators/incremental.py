@@ -238,17 +238,31 @@ class IncrementalMinimisation(BackwardEuler):
     @ti.func
     def _lag(self, r):
         """c_i = mu_i N_i^n at the step's start (mu_k for the beads that slid)."""
-        eps, sig, y_c = ti.static(self.model.eps_LJ, self.model.sigma, self.model.y_c)
         for i in range(self.model.N):
-            c = 0.0
-            y = self.xn[r, i][1]
-            if ti.static(self.model.terms.substrate):
-                if i < self.state.n_free[r] and y < y_c:
-                    mu = self.state.mu[r]
-                    if self.kinetic[r, i]:
-                        mu = self.state.mu_k[r]
-                    c = mu * lj_normal(y, eps, sig)
-            self.c[r, i] = c
+            self.c[r, i] = 0.0
+            if i < self.state.n_free[r]:
+                self.c[r, i] = self._coefficient(r, self.xn[r, i][1], self.kinetic[r, i])
+
+    @ti.func
+    def _normal(self, y) -> ti.f64:
+        """The LJ wall's normal force N on a bead at height y (0 above y_c, or no substrate)."""
+        n = 0.0
+        if ti.static(self.model.terms.substrate):
+            if y < self.model.y_c:
+                n = lj_normal(y, self.model.eps_LJ, self.model.sigma)
+        return n
+
+    @ti.func
+    def _coefficient(self, r, y, kinetic) -> ti.f64:
+        """c = mu N(y), mu_k N(y) for a sliding bead (kinetic = 1)."""
+        mu = self.state.mu[r]
+        if kinetic:
+            mu = self.state.mu_k[r]
+        c = 0.0
+        n = self._normal(y)
+        if n > 0.0:
+            c = mu * n
+        return c
 
     @ti.func
     def _update_friction(self, r, dt) -> ti.i32:
@@ -257,15 +271,11 @@ class IncrementalMinimisation(BackwardEuler):
         (mu - mu_k) N / (drag gamma)), mu for one at rest. Returns how many beads changed
         their mode, landed, or whose c_i moved by more than RELAG of itself."""
         x = ti.static(self.state.x)
-        eps, sig, y_c = ti.static(self.model.eps_LJ, self.model.sigma, self.model.y_c)
         gamma = self.drag * self.model.gamma
         mu, mu_k = self.state.mu[r], self.state.mu_k[r]
         changed = 0
         for i in range(self.state.n_free[r]):
-            n_i = 0.0
-            if ti.static(self.model.terms.substrate):
-                if x[r, i][1] < y_c:
-                    n_i = lj_normal(x[r, i][1], eps, sig)
+            n_i = self._normal(x[r, i][1])
             kinetic = 0
             if n_i > 0.0 and self.c[r, i] > 0.0:
                 sliding = self._friction(r, i).norm() > (1.0 - SLID) * self.c[r, i]
@@ -277,9 +287,7 @@ class IncrementalMinimisation(BackwardEuler):
                     kinetic = ti.cast(sliding and gamma * d.norm() / dt > (mu - mu_k) * n_i, ti.i32)
                     self.held[r, i] = 1 - kinetic          # for the rest of the step: the explicit
                                                            # rule would chatter, it slides on mu N
-            c = n_i * mu
-            if kinetic:
-                c = n_i * mu_k
+            c = self._coefficient(r, x[r, i][1], kinetic)
             if kinetic != self.kinetic[r, i] or ti.abs(c - self.c[r, i]) > RELAG * c:
                 changed += 1
             self.kinetic[r, i] = kinetic

@@ -17,6 +17,7 @@ from xml.sax.saxutils import quoteattr
 import meshio
 import numpy as np
 
+from ..files import replace_text
 from ..scene.schema import POINT_FIELDS
 from .base import Observer, Snapshot
 
@@ -39,13 +40,6 @@ def _field_data_xml(field_data: dict) -> bytes:
         arrays.append(f'<DataArray type="{vtype}" Name={quoteattr(name)} '
                       f'NumberOfTuples="1" format="ascii">{text}</DataArray>')
     return ("<FieldData>" + "".join(arrays) + "</FieldData>\n").encode()
-
-
-def _replace_text(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` atomically (temporary file + os.replace)."""
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
 
 
 class SeriesWriter:
@@ -90,7 +84,7 @@ class SeriesWriter:
     def _write_pvd(self) -> None:
         rows = "".join(f'    <DataSet timestep="{t!r}" group="" part="0" file={quoteattr(f)}/>\n'
                        for t, f in self.frames)
-        _replace_text(self.pvd_path,
+        replace_text(self.pvd_path,
                       '<?xml version="1.0"?>\n'
                       '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">\n'
                       f"  <Collection>\n{rows}  </Collection>\n</VTKFile>\n")

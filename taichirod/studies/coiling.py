@@ -14,7 +14,6 @@ import csv
 import io
 import json
 import multiprocessing
-import os
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -23,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..files import replace_text
 from ..model import B0_PAPER, Model, paper_model
 from ..observers.coiling import STEADY_LOOPS, CoilingObserver
 from ..protocols import make_feed, make_protocol
@@ -176,7 +176,7 @@ def _finished_feeds(out: Path, parameters: dict) -> dict:
     if meta.exists() and json.loads(meta.read_text()) != parameters:
         raise ValueError(f"--out: {out} holds a coiling study with other parameters "
                          f"({meta.name}); use another folder")
-    _atomic_write(meta, json.dumps(parameters, indent=1))
+    replace_text(meta, json.dumps(parameters, indent=1))
     if not (out / "coiling.csv").exists():
         return {}
     with open(out / "coiling.csv", newline="") as f:
@@ -185,23 +185,13 @@ def _finished_feeds(out: Path, parameters: dict) -> dict:
     return {row["H_over_Lg"]: row for row in rows if row["kind"] == "feed"}
 
 
-def _atomic_write(path: Path, text: str) -> None:
-    """Write text to path so that a reader (or a crash) sees the old file or the new, whole."""
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "w", newline="") as f:
-        f.write(text)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
-
-
 def write_csv(path: Path, rows: list[dict]) -> None:
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=COLUMNS)
     w.writeheader()
     for row in rows:
         w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()})
-    _atomic_write(path, buf.getvalue())
+    replace_text(path, buf.getvalue())
 
 
 def plot(rows: list[dict], path: Path) -> None:
