@@ -145,3 +145,27 @@ def test_a_study_keeps_each_finished_feed_and_a_rerun_skips_it(tmp_path):
     assert [r["H_over_Lg"] for r in again] == [1.6, 1.8]
     with pytest.raises(ValueError, match="other parameters"):
         coiling_study(tmp_path, heights=(1.6,), fed=3.0, beads_per_Lg=2, samples=4)
+
+
+def test_a_feed_scales_with_L_g():
+    """Units: at fixed H / L_g, Q, mu and beads per L_g a feed is one dimensionless problem,
+    so x / L_g(t u / L_g) is the same for every L_g. Doubling L_g multiplies every length by
+    2, every energy by 4 and every time by 2, exact in binary floating point: the tip's
+    landing (contact, friction) then repeats to rounding (1e-9 L_g), and any term whose
+    units break the scaling (as EA did, held absolute) moves the hanging string by ~1e-3 L_g."""
+    from taichirod.protocols import make_feed
+    from taichirod.simulation import Simulation
+    from taichirod.studies.coiling import coil_model
+
+    shapes, contacts = [], []
+    for L_g in (4.0, 8.0):
+        model = coil_model(fed=4.0, L_g=L_g, beads_per_Lg=4, diameter_over_Lg=0.25)
+        sim = Simulation(model, make_feed(model, 3.0 * L_g, model.L, samples=2),
+                         integrator="incremental",
+                         integrator_options={"dt": 0.025 * model.b0 / model.u})
+        sim.run()
+        shapes.append(sim.state.x.to_numpy()[0] / L_g)
+        contacts.append(int((sim.state.friction.to_numpy()[0] != FREE).sum()))
+    assert contacts[0] >= 2, "the tip never landed: the test does not exercise the substrate"
+    assert contacts[0] == contacts[1]
+    np.testing.assert_allclose(shapes[0], shapes[1], rtol=0, atol=1e-9)

@@ -35,6 +35,11 @@ A coil stack collapsing under its weight then interpenetrates by 5.8% of sigma a
 at 0.5; tests/test_hard_cases.py); the stability bound grows by 2 z k_ex (z = 6 in 2D, 12 in
 3D), in 3D by 24 k_b / b0^2, about the bound of stretch and bend (26 k_b / b0^2)."""
 
+EA_OVER_EI = 160.0
+"""EA L_g^2 / EI of the coiling string, held at every resolution and every L_g: the paper's
+EA / EI (2.5 / B0_PAPER^2) at the default L_g = 4 = 8 B0_PAPER. A hanging string stretches by
+(L / L_g) / EA_OVER_EI."""
+
 COLUMNS = ["kind", "H_over_Lg", "L_over_Lg", "R_over_Lg", "n_loops", "contact_over_Lg",
            "overlap_over_sigma", "steps", "wall_s", "R_sd_over_Lg", "steady_records"]
 
@@ -43,13 +48,14 @@ def coil_model(fed: float = 20.0, L_g: float = 4.0, beads_per_Lg: int = 8, Q: fl
                mu: float = 0.2, mu_k_ratio: float = 0.8, dim: int = 3,
                k_ex_ratio: float = K_EX_RATIO, seed: int = 0, diameter_over_Lg: float = 0.0) -> Model:
     """A string of length fed L_g for a feed: L_g [2 b0], b0 = L_g / beads_per_Lg, the bending
-    stiffness from Q (EI = Q gamma' u L_g^3), EA / EI the paper's, k_ex = k_ex_ratio k_b / b0^2."""
+    stiffness from Q (EI = Q gamma' u L_g^3), EA = EA_OVER_EI EI / L_g^2, k_ex = k_ex_ratio k_b / b0^2.
+    Every length scales with L_g: R / L_g depends on Q, mu, beads_per_Lg and the ratios only."""
     b0 = L_g / beads_per_Lg
     N = int(round(fed * beads_per_Lg)) + 2
     gamma_per_length = 1.0 / B0_PAPER                   # paper_model holds the paper's drag per length
     EI = Q * gamma_per_length * L_g**3
     k_b = EI / B0_PAPER**2                              # paper_model's units: EI = k_b B0^2
-    k_st = 2.5 * k_b                                    # the paper's EA / EI
+    k_st = EA_OVER_EI * EI / L_g**2                     # paper_model's EA
     k_ex = k_ex_ratio * k_b * (B0_PAPER / b0) ** 3      # model k_ex b0^2 / k_b = k_ex_ratio
     return paper_model(N=N, length=(N - 2) * b0, dim=dim, mu=(mu,), mu_k_ratio=mu_k_ratio,
                        L_over_Lg=((N - 2) * b0 / L_g,), k_b=k_b, k_st=k_st, k_ex=k_ex, seed=seed,
