@@ -8,6 +8,7 @@ import os
 import sys
 from pathlib import Path
 
+from .integrators import INTEGRATORS
 from .scene import SceneError, load_scene
 from .scene.schema import POINT_FIELDS
 
@@ -123,8 +124,11 @@ def cmd_study(args) -> int:
 def _summary_line(out, s: dict) -> str:
     states = " ".join(f"mu={r['mu']:.3g}" + (f",L/Lg={r['L_over_Lg']:.3g}" if r["L_over_Lg"] else "")
                       + f":{r['state']}" for r in s["final"])
+    dropped = max(s["integrator_stats"].get("contact_pairs_dropped", [0]))
+    note = (f"; up to {dropped} contact pairs were left out of the Newton matrix (its capacity: "
+            f"they slow its convergence, the residual keeps them)" if dropped else "")
     return (f"{out}: {s['steps']} steps to t = {s['t']:.4g} in {s['wall_s']:.1f} s "
-            f"(+{s['compile_s']:.1f} s compile), {s['label']}, {states}")
+            f"(+{s['compile_s']:.1f} s compile), {s['label']}, {states}{note}")
 
 
 def cmd_run(args) -> int:
@@ -142,7 +146,7 @@ def cmd_info(args) -> int:
     from .runner import build_simulation
     scene = load_scene(args.scene, args.set or [])
     sim = build_simulation(scene)
-    m, p = sim.model, scene.protocol
+    m = sim.model
     records = sum(seg.record for seg in sim.segments)
     t_total = sum(seg.duration for seg in sim.segments)
     print(f"{_scene_name(args)}: {m.dim}D, N = {m.N} beads, {m.R} rod{'s' * (m.R > 1)}")
@@ -161,8 +165,7 @@ def cmd_info(args) -> int:
     else:
         step, steps = f"adaptive step, tol = {scene.integrator.tol:g} L", "adaptive steps"
     print(f"  integrator {sim.integrator.name}: {step}")
-    what = f"fed length {p.fed_length}" if p.kind == "feed" else f"eps_y to {p.eps_max:g}"
-    print(f"  protocol   {p.kind}, {what}: t = {t_total:.6g} [2 b0 / u], {steps}, {records} records")
+    print(f"  protocol   {sim.protocol.summary}: t = {t_total:.6g} [2 b0 / u], {steps}, {records} records")
     if not scene.output.vtk:
         print("  output     no VTK series")
     elif sim.frame_steps:
@@ -284,7 +287,7 @@ def parser() -> argparse.ArgumentParser:
                     help="contact stiffness k_ex b0^2 / k_b (default 1, as the coiling scenes; "
                     "stiffer contacts overlap less and shorten the AB2 step)")
     st.add_argument("--samples", type=_count, default=100, help="recorded instants per run (default 100)")
-    st.add_argument("--integrator", choices=["ab2", "implicit", "incremental"], default="incremental",
+    st.add_argument("--integrator", choices=sorted(INTEGRATORS), default="incremental",
                     help="time integrator (default incremental: each step an energy minimum)")
     st.add_argument("--step", type=_positive, default=0.025,
                     help="incremental: the step u dt / b0 (default 0.025)")

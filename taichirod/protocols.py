@@ -6,10 +6,16 @@ The quasi-static push moves the clamp down by d_eps L in t_push = L d_eps / u, t
 waits t_wait = wait_factor t_push (the SM uses 2) and records; the pull does the same
 upwards; the cycle pushes to eps_max in t_push = L eps_max / u, waits t_push, pulls
 back in t_push and waits t_push.
+
+A Protocol is the one interface of them all: its segments, ``start(state)`` (the first
+state), ``fed_length(state)`` and ``label(state)`` (what a record and the progress bar show),
+and ``summary`` (a line for ``taichirod info``). push, pull and cycle are the base class; the
+feed overrides it. A new protocol is one function here returning one, and its scene keys.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -23,6 +29,26 @@ class Segment:
     leg: str             # push | pull | wait
     record: bool         # write an observables row when the segment ends
     pinned: bool = False # friction without limit (mu -> inf): the tip is held while a start settles
+
+
+@dataclass(frozen=True, eq=False)
+class Protocol:
+    """A clamp schedule run from the model's straight chain (push, pull, cycle)."""
+
+    segments: tuple          # Segment, in order
+    summary: str             # "push, eps_y to 0.3": one line for `taichirod info`
+    coiling: ClassVar[bool] = False    # a feed: its runs record the coiling columns
+
+    def start(self, state) -> None:
+        """Put the run's first state into ``state``: here the model's chain, as State made it."""
+
+    def fed_length(self, state) -> float | None:
+        """The length fed below the clamp [2 b0]; None: the protocol feeds nothing."""
+        return None
+
+    def label(self, state) -> str:
+        """What the progress bar and the run's summary show besides t."""
+        return f"eps_y {state.eps_y:.3f}"
 
 
 def _steps(lo: float, hi: float, d_eps: float) -> list[float]:
@@ -46,9 +72,14 @@ def quasi_static(L: float, u: float, eps_from: float, eps_to: float, d_eps: floa
 
 
 def make_protocol(kind: str, L: float, u: float, eps_max: float, d_eps: float,
-                  wait_factor: float = 2.0, eps_start: float = 0.0, settle: float = 0.0) -> list[Segment]:
-    """The segments of a protocol; ``eps_start`` is the strain the run starts at, and
+                  wait_factor: float = 2.0, eps_start: float = 0.0, settle: float = 0.0) -> Protocol:
+    """The clamp protocol ``kind``; ``eps_start`` is the strain the run starts at, and
     ``settle`` a first wait with the tip held, for a start that is not in equilibrium."""
+    return Protocol(tuple(_schedule(kind, L, u, eps_max, d_eps, wait_factor, eps_start, settle)),
+                    f"{kind}, eps_y to {eps_max:g}")
+
+
+def _schedule(kind, L, u, eps_max, d_eps, wait_factor, eps_start, settle) -> list[Segment]:
     hold = [Segment(settle, 0.0, "wait", False, pinned=True)] if settle > 0 else []
     if eps_start > 0:
         hold.append(Segment(wait_factor * L * d_eps / u, 0.0, "wait", True))
@@ -72,7 +103,7 @@ def make_protocol(kind: str, L: float, u: float, eps_max: float, d_eps: float,
 
 
 @dataclass(frozen=True, eq=False)
-class Feed:
+class Feed(Protocol):
     """A string fed at speed u through a clamp fixed at height H, the coiling protocol.
 
     The beads i >= n_free are prescribed: on the vertical line x = z = 0, moving down at
@@ -82,11 +113,24 @@ class Feed:
     pair) are never freed, so a string of N beads can be fed up to (N - 2) b0 = Model.L.
     """
 
-    segments: tuple          # the schedule: recorded feed segments, then an optional wait
     height: float            # H, the clamp point [2 b0]
     positions: np.ndarray    # [R, N, D] the string at t = 0
     n_free: int              # beads hanging below H at t = 0
     fed_length_0: float      # length below H at t = 0, tip to H [2 b0]
+    coiling: ClassVar[bool] = True
+
+    def start(self, state) -> None:
+        state.set_positions(self.positions)
+        state.n_free.fill(self.n_free)
+        state.release_y.fill(self.height)
+        state.clamp_drop = 0.0
+
+    def fed_length(self, state) -> float:
+        """fed_length_0 + u t: the clamp drop is the string's travel."""
+        return self.fed_length_0 + state.clamp_drop
+
+    def label(self, state) -> str:
+        return f"fed {self.fed_length(state):.3f}"
 
 
 def make_feed(model: Model, height: float, fed_length: float, n_hang: int = 3,
@@ -121,6 +165,6 @@ def make_feed(model: Model, height: float, fed_length: float, n_hang: int = 3,
     segments = [Segment(t_feed / samples, -u, "feed", True) for _ in range(samples)]
     if wait > 0:
         segments.append(Segment(wait, 0.0, "wait", True))
-    return Feed(segments=tuple(segments), height=float(height),
-                positions=np.broadcast_to(x, (model.R, model.N, model.dim)).copy(),
+    return Feed(segments=tuple(segments), summary=f"feed, fed length {fed_length:g}",
+                height=float(height), positions=np.broadcast_to(x, (model.R, model.N, model.dim)).copy(),
                 n_free=n_hang, fed_length_0=fed_0)

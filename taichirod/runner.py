@@ -3,8 +3,9 @@
 DIR/observables.csv  one row per recorded instant and rod (observers/observables.py)
 DIR/final.csv        bead positions of the last state, chain order: rod, bead, x, y[, z]
 DIR/summary.json     the scene, the model, the integrator; once the run ends also the final
-                     rows, the step count and the timings (written first when the run starts,
-                     so that a killed run still says how to render its frames)
+                     rows, the step count, the integrator's stats and the timings (written
+                     first when the run starts, so that a killed run still says how to render
+                     its frames)
 DIR/series.pvd       the VTK series of frames DIR/frames/frame_000000.vtu (observers/vtk.py);
                      a batch writes DIR/series_rod000.pvd + DIR/frames/rod000/, ... per rod
 """
@@ -27,8 +28,9 @@ from .observers.vtk import VTKObserver
 from .simulation import Simulation
 
 
-def build_segments(scene, model: Model) -> list[protocols.Segment] | protocols.Feed:
-    """The clamp schedule, or the feed (its schedule, initial string and clamp height)."""
+def build_protocol(scene, model: Model) -> protocols.Protocol:
+    """The scene's protocol: a clamp schedule, or the feed (its schedule, initial string and
+    clamp height)."""
     p = scene.protocol
     if p.kind == "feed":
         return protocols.make_feed(model, p.height, p.fed_length, n_hang=p.n_hang,
@@ -37,19 +39,10 @@ def build_segments(scene, model: Model) -> list[protocols.Segment] | protocols.F
                                    p.eps_start, p.settle)
 
 
-def progress_label(scene):
-    """label(sim) -> str, what the progress bar and the summary line show besides t:
-    eps_y, or for the feed protocol the length of string below the clamp."""
-    if scene.protocol.kind == "feed":
-        return lambda sim: f"fed {sim.fed_length:.3f}"
-    return lambda sim: f"eps_y {sim.state.eps_y:.3f}"
-
-
-def is_coiling(scene) -> bool:
-    """A scene of the gravity / coiling section (a feed, a 3D string, or gravity on): its
+def is_coiling(sim: Simulation) -> bool:
+    """A run of the gravity / coiling section (a feed, a 3D string, or gravity on): its
     observables.csv gets the coiling columns (observers/coiling.py)."""
-    return (scene.protocol.kind == "feed" or scene.rod.dim == 3 or scene.gravity.L_over_Lg > 0
-            or any(g > 0 for g in scene.sweep.L_over_Lg or ()))
+    return sim.protocol.coiling or sim.model.dim == 3 or any(g > 0 for g in sim.model.L_over_Lg)
 
 
 def build_simulation(scene, observers=()) -> Simulation:
@@ -58,7 +51,7 @@ def build_simulation(scene, observers=()) -> Simulation:
     it = scene.integrator
     options = {"implicit": {"tol": it.tol, "dt_init": it.dt_init},
                "incremental": {"dt": it.dt, "drag": it.drag, "eps": it.eps, "passes": it.passes}}.get(it.name)
-    return Simulation(model, build_segments(scene, model), integrator=it.name, dt=it.dt,
+    return Simulation(model, build_protocol(scene, model), integrator=it.name, dt=it.dt,
                       observers=observers, chunk=it.chunk, frame_every=scene.output.every,
                       integrator_options=options)
 
@@ -111,12 +104,11 @@ def run_scene(scene, out_dir, progress: bool = False, extra_observers=(), overwr
     unless overwrite: prepare_output); returns the summary."""
     out = Path(out_dir)
     prepare_output(out, overwrite)
-    coiling_scene = is_coiling(scene)
-    extra = [(coiling.COLUMNS, coiling.coiling_rows)] if coiling_scene else []
-    observers = [ObservablesCSV(out / "observables.csv", extra=extra), *extra_observers]
+    sim = build_simulation(scene)
+    extra = [(coiling.COLUMNS, coiling.coiling_rows)] if is_coiling(sim) else []
+    sim.observers = [ObservablesCSV(out / "observables.csv", extra=extra), *extra_observers]
     if scene.output.vtk:
-        observers.append(VTKObserver(out, scene.output.fields))
-    sim = build_simulation(scene, observers)
+        sim.observers.append(VTKObserver(out, scene.output.fields))
     summary = {
         "versions": versions(),
         "scene": scene.model_dump(mode="json"),
@@ -126,14 +118,14 @@ def run_scene(scene, out_dir, progress: bool = False, extra_observers=(), overwr
     }
     _write_summary(out / "summary.json", summary)
     t0 = time.perf_counter()
-    label = progress_label(scene)
-    snap = sim.run(progress=progress, label=label)
+    snap = sim.run(progress=progress)
     write_final(out / "final.csv", snap.x)
     summary.update({
         "final": rows(snap, sim.model),
-        "label": label(sim),
+        "label": sim.protocol.label(sim.state),
         "steps": sim.state.steps,
         "t": sim.state.t,
+        "integrator_stats": sim.integrator.stats(),
         "wall_s": sim.wall_s,
         "compile_s": sim.compile_s,
         "total_s": time.perf_counter() - t0,

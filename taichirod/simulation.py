@@ -10,32 +10,30 @@ from .classify import classify
 from .errors import SimulationError
 from .forces import Probe
 from .forces.cell_list import check_overflow
-from .integrators import make_integrator
+from .integrators import DEFAULT, make_integrator
 from .model import Model
 from .observers.base import Snapshot
 from .progress import Progress
-from .protocols import Feed, Segment
+from .protocols import Protocol, Segment
 from .state import State
 
 
 class Simulation:
     """Runs a Model through the segments of a protocol and feeds the observers."""
 
-    def __init__(self, model: Model, segments: list[Segment] | Feed, integrator: str = "ab2",
+    def __init__(self, model: Model, protocol: Protocol | list[Segment], integrator: str = DEFAULT,
                  dt: float | None = None, observers=(), chunk: int = 200_000,
                  frame_every: float | None = None, integrator_options: dict | None = None):
-        """frame_every: simulated time between movie frames (snapshots with record=False)
-        handed to the observers besides the recorded instants; None: no frames.
-        segments may be a protocols.Feed: its initial string, and beads released at its clamp."""
+        """protocol: a protocols.Protocol (its segments, first state and labels), or a plain
+        list of segments run from the model's chain. frame_every: simulated time between movie
+        frames (snapshots with record=False) handed to the observers besides the recorded
+        instants; None: no frames."""
         self.model = model
         self.state = State(model)
-        self.feed = segments if isinstance(segments, Feed) else None
-        self.segments = list(self.feed.segments if self.feed else segments)
-        if self.feed:
-            self.state.set_positions(self.feed.positions)
-            self.state.n_free.fill(self.feed.n_free)
-            self.state.release_y.fill(self.feed.height)
-            self.state.clamp_drop = 0.0
+        self.protocol = (protocol if isinstance(protocol, Protocol)
+                         else Protocol(tuple(protocol), f"{len(protocol)} segments"))
+        self.segments = list(self.protocol.segments)
+        self.protocol.start(self.state)
         self.integrator = make_integrator(integrator, model, self.state, **(integrator_options or {}))
         self.dt = self.integrator.default_dt() if dt is None else dt
         if self.dt > self.integrator.dt_max():
@@ -51,9 +49,9 @@ class Simulation:
 
     @property
     def fed_length(self) -> float:
-        """Feed: the length of string below the clamp point H, fed_length_0 + u t [2 b0];
-        NaN for the other protocols."""
-        return self.feed.fed_length_0 + self.state.clamp_drop if self.feed else float("nan")
+        """The length of string fed below the clamp [2 b0]; NaN if the protocol feeds none."""
+        fed = self.protocol.fed_length(self.state)
+        return float("nan") if fed is None else fed
 
     @property
     def n_steps(self) -> int:
@@ -74,7 +72,7 @@ class Simulation:
                         substrate=st.f_s.to_numpy(), friction=st.friction.to_numpy(),
                         curvature=curvature(x, m.b0), leg=leg, record=record,
                         energy=energy, states=classify(x, m.delta_x), n_free=n_free,
-                        fed_length=self.fed_length if self.feed else None)
+                        fed_length=self.protocol.fed_length(st))
 
     def _compile(self) -> None:
         """JIT-compile every kernel a run launches (steps, snapshots, the field copies),
@@ -86,10 +84,9 @@ class Simulation:
         ti.sync()
         self.compile_s = time.perf_counter() - t0
 
-    def run(self, progress: bool = False, label=None) -> Snapshot:
+    def run(self, progress: bool = False) -> Snapshot:
         """Run every segment; observers see each recorded instant. Returns the last snapshot.
-        label(sim) -> str: what the progress bar shows besides t (default eps_y)."""
-        label = label or (lambda sim: f"eps_y {sim.state.eps_y:.3f}")
+        The progress bar shows t and the protocol's label."""
         self._compile()
         for obs in self.observers:
             obs.begin(self)
@@ -113,7 +110,7 @@ class Simulation:
                     n -= k
                     done += k
                     self._check_finite()
-                    bar.update(self.state.t, label(self))
+                    bar.update(self.state.t, self.protocol.label(self.state))
                     if self.frame_steps and done % self.frame_steps == 0:
                         self._emit(self.snapshot(seg.leg, record=False))
                 if seg.record:

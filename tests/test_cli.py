@@ -52,6 +52,7 @@ def test_run_writes_observables_final_and_summary(run_dir):
     assert s["steps"] == round(T_SHORT / 2e-7)
     assert s["model"]["EI"] == pytest.approx(2.25e4) and s["model"]["L"] == pytest.approx(14.0)
     assert s["wall_s"] > 0 and s["compile_s"] > 0
+    assert s["integrator_stats"] == {}                     # ab2: a fixed step, nothing to count
     assert s["scene"]["render"]["window_size"] == [200, 120]
     # f = F L^2 / EI, as the summary says
     assert float(rows[0]["fy"]) == pytest.approx(float(rows[0]["Fy"]) * 14.0**2 / 2.25e4, rel=1e-8)
@@ -193,14 +194,14 @@ def test_progress_bar_shows_time_label_and_eta():
 
 def test_protocol_segments():
     # SM: t_push = L d_eps / u, t_wait = 2 t_push, records after each wait, up to eps_max
-    segs = make_protocol("push", L=14.0, u=1.0, eps_max=0.1, d_eps=0.025)
+    segs = make_protocol("push", L=14.0, u=1.0, eps_max=0.1, d_eps=0.025).segments
     assert len(segs) == 8 and [s.record for s in segs] == [False, True] * 4
     assert sum(s.duration for s in segs if s.leg == "push") == pytest.approx(14 * 0.1)
     assert all(s.duration == pytest.approx(0.7) for s in segs if s.leg == "wait")
-    pull = make_protocol("pull", L=14.0, u=1.0, eps_max=0.1, d_eps=0.025)
+    pull = make_protocol("pull", L=14.0, u=1.0, eps_max=0.1, d_eps=0.025).segments
     travel = sum(-s.clamp_v * s.duration for s in pull)
     assert travel == pytest.approx(0.0, abs=1e-12)                 # back to the start
-    cyc = make_protocol("cycle", L=14.0, u=1.0, eps_max=0.25, d_eps=0.025)
+    cyc = make_protocol("cycle", L=14.0, u=1.0, eps_max=0.25, d_eps=0.025).segments
     waits = [s.duration for s in cyc if s.leg == "wait"]
     assert waits == pytest.approx([14 * 0.25] * 2)                 # t_wait = t_push (SM)
 

@@ -99,8 +99,8 @@ def test_a_long_feed():
     model = coil_model(fed=6.0, mu=0.2)                            # N = 50
     L_g = float(model.L_g[0])
     coil = CoilingObserver()
-    sim = Simulation(model, make_feed(model, 2 * L_g, model.L, samples=50), dt=stable_dt(model),
-                     observers=[coil])
+    sim = Simulation(model, make_feed(model, 2 * L_g, model.L, samples=50), integrator="ab2",
+                     dt=stable_dt(model), observers=[coil])
     sim.run()
     assert sim.state.steps >= 1e7
     overlap = max(r["overlap_max"] for r in coil.rows) / model.sigma

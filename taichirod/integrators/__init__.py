@@ -1,22 +1,30 @@
 """Integrators share one interface: ``advance(n_steps, dt, clamp_v)`` (advance the time
-n_steps * dt), ``dt_max()`` (stability bound), ``default_dt()``, and ``publish_forces()``
-(fill state.f, f_s and friction with the forces the integrator applies, for the observers).
+n_steps * dt), ``dt_max()`` (stability bound), ``default_dt()``, ``publish_forces()``
+(fill state.f, f_s and friction with the forces the integrator applies, for the observers)
+and ``stats()`` (per-rod counts of what its step control did, for summary.json).
 
 The clamp (beads N-2, N-1) is prescribed: its height follows the protocol's clamp
 velocity exactly; every other bead follows gamma dr/dt = F (SM Eq. 1).
-"""
-from .ab2 import AdamsBashforth2
-from .implicit import BackwardEuler
-from .incremental import IncrementalMinimisation
 
-INTEGRATORS = {"ab2": AdamsBashforth2, "implicit": BackwardEuler,
-               "incremental": IncrementalMinimisation}
+INTEGRATORS is the one list of them: the scene schema, the CLI and ``Simulation`` read it
+(a new integrator is one module and one entry here). Their modules are imported when one is
+made, so that reading a scene does not import Taichi.
+"""
+from importlib import import_module
+
+INTEGRATORS = {"ab2": "ab2:AdamsBashforth2",
+               "implicit": "implicit:BackwardEuler",
+               "incremental": "incremental:IncrementalMinimisation"}
+"""name -> module:class."""
+
+DEFAULT = "implicit"
+"""The integrator of a scene or a Simulation that names none: it reproduces ab2 at a
+fraction of the cost (README "Speed and accuracy")."""
 
 
 def make_integrator(name, model, state, **options):
     """The integrator called ``name``; ``options`` go to its constructor (e.g. tol)."""
-    try:
-        cls = INTEGRATORS[name]
-    except KeyError:
+    if name not in INTEGRATORS:
         raise ValueError(f"integrator.name: unknown integrator {name!r} (choose from {sorted(INTEGRATORS)})")
-    return cls(model, state, **options)
+    module, cls = INTEGRATORS[name].split(":")
+    return getattr(import_module(f".{module}", __name__), cls)(model, state, **options)

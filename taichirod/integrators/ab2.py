@@ -25,6 +25,10 @@ class AdamsBashforth2:
         """The explicit stability bound of dt."""
         return self.stability / self.model.rate_max
 
+    def stats(self) -> dict:
+        """Nothing to report: a fixed step, no step control (see BackwardEuler.stats)."""
+        return {}
+
     def default_dt(self) -> float:
         """The paper's dt = 1e-7, in the same ratio to the bound as for the paper's chain."""
         return PAPER_DT * PAPER_RATE_MAX / self.model.rate_max

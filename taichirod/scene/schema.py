@@ -11,6 +11,8 @@ from typing import Annotated, Literal, Optional
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from ..integrators import DEFAULT as DEFAULT_INTEGRATOR, INTEGRATORS
+
 POINT_FIELDS = ("velocity", "force", "contact", "friction", "curvature")
 """The point fields of a VTK frame (observers/vtk.py)."""
 
@@ -24,8 +26,12 @@ class Rod(Strict):
     N: int = Field(30, ge=3, description="number of beads; beads N-1, N (1-based) are the clamp")
     length: Optional[float] = Field(None, gt=0, description="strip length L from tip to clamp "
                                     "[2 b0]; default (N-2)/2, the paper's chain of bond b0")
-    k_b: float = Field(9.0e4, gt=0, description="bending stiffness [gamma u b0]")
-    k_st: float = Field(2.25e5, gt=0, description="stretching stiffness [gamma u / b0]")
+    k_b: float = Field(9.0e4, gt=0, description="bending stiffness of the paper's chain "
+                       "[gamma u b0]: EI = k_b b0^2 is held as N refines, and the Model's "
+                       "per-vertex k_b = EI / b0 [gamma u (2 b0)] (model.paper_model)")
+    k_st: float = Field(2.25e5, gt=0, description="stretching stiffness of the paper's chain "
+                        "[gamma u / b0]: EA = k_st b0 is held, the Model's per-bond k_st = EA / b0 "
+                        "[gamma u / (2 b0)]")
     eps_LJ: float = Field(1.0 / 12.0, gt=0, description="depth of the substrate's LJ wall, "
                           "per bead [gamma u b0]")
     initial: Literal["straight", "buckled"] = Field(
@@ -106,8 +112,8 @@ class Protocol(Strict):
 
 
 class Integrator(Strict):
-    name: Literal["ab2", "implicit", "incremental"] = Field(
-        "implicit", description="implicit: adaptive backward Euler (the default: it reproduces "
+    name: Literal[tuple(INTEGRATORS)] = Field(
+        DEFAULT_INTEGRATOR, description="implicit: adaptive backward Euler (the default: it reproduces "
         "ab2 at a fraction of the cost); ab2: the paper's Adams-Bashforth 2; incremental: each "
         "step an energy minimum with friction as its dissipation (the feed's method; drag = 0 "
         "is the quasi-static limit)")
