@@ -1,6 +1,6 @@
 """PyElastica on the paper's pinned problem: wall time against accuracy.
 
-Problem (paper /work/shared/paper/slip-morphology.tex, SM "Detailed derivation
+Problem (the paper, slip-morphology.tex, SM "Detailed derivation
 of Eq. (3)"): a planar elastic strip of length L clamped at the top, at
 (0, (1 - eps) L) with its tangent pointing straight down, and pinned (hinge:
 position fixed, no moment) at its tip at (0, 0); eps = 0.10.  The exact

@@ -158,14 +158,11 @@ class Model:
         """
         from scipy.optimize import brentq
 
+        from .forces.substrate import lj_force
         from .theory import linear_fy, linear_theta
 
-        def lj_normal(y):                                    # SM Eq. (8)
-            q6 = (self.sigma / y) ** 6
-            return self.eps_LJ * q6 * (12.0 * q6 - 6.0) / y
-
         load = linear_fy() * self.force_scale
-        y_tip = brentq(lambda y: lj_normal(y) - load, 0.2 * self.sigma, self.y_c)
+        y_tip = brentq(lambda y: lj_force(y, self.eps_LJ, self.sigma) - load, 0.2 * self.sigma, self.y_c)
 
         s = self.b0 * np.arange(self.N - 1)[::-1]           # arc length from the clamp, tip first
         tau = s / self.L

@@ -18,8 +18,8 @@ class State:
         self.model = model
         vec = ti.types.vector(D, ti.f64)
         self.x = ti.field(vec, shape=(R, N))         # bead positions [2 b0]
-        self.v = ti.field(vec, shape=(R, N))         # velocity F / gamma at the last force evaluation [u]
-        self.v_prev = ti.field(vec, shape=(R, N))    # velocity of the step before (Adams-Bashforth) [u]
+        self.v = ti.field(vec, shape=(R, N))         # velocity F / gamma at the last force evaluation
+                                                     # (AB2's F_{n-1} / gamma; implicit: the last step's) [u]
         self.f = ti.field(vec, shape=(R, N))         # total force on each bead [gamma u]
         self.f_s = ti.field(vec, shape=(R, N))       # force of the substrate (T, N) [gamma u]
         self.friction = ti.field(ti.i32, shape=(R, N))  # FREE / STICK / SLIP
@@ -53,8 +53,7 @@ class State:
     def set_positions(self, x: np.ndarray) -> None:
         """Load [R, N, D] positions and forget the force history."""
         self.x.from_numpy(np.ascontiguousarray(x, dtype=np.float64))
-        self.v_prev.fill(0.0)
-        self.history = False                         # True once v_prev holds a real step
+        self.history = False                         # True once v holds a real step's F / gamma
 
     @property
     def eps_y(self) -> float:

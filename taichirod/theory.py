@@ -1,5 +1,5 @@
 # Elastica theory of a strip clamped at the top and pinned (by static friction)
-# at its tip on a flat substrate -- paper /work/shared/paper/slip-morphology.tex,
+# at its tip on a flat substrate -- the paper (slip-morphology.tex),
 # main text "Phase boundaries" and SM "Detailed derivation of Eq. (3)".
 #
 # Nondimensional variables: tau = s/L in [0, 1] (s from the clamp), f = F L^2/(EI).

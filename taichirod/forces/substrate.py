@@ -7,11 +7,14 @@ import taichi as ti
 from ..friction import FREE, SLIP, STICK
 
 
-@ti.func
-def lj_normal(y, eps, sig):
-    """N(y) = -dU_LJ/dy = eps sigma^12 / y^13 (12 - 6 y^6 / sigma^6), for y < y_c."""
+def lj_force(y, eps, sig):
+    """N(y) = -dU_LJ/dy = eps sigma^12 / y^13 (12 - 6 y^6 / sigma^6), for y < y_c: plain
+    arithmetic, for Python (numpy) and, as lj_normal, for Taichi."""
     q6 = (sig / y) ** 6
     return eps * q6 * (12.0 * q6 - 6.0) / y
+
+
+lj_normal = ti.func(lj_force)
 
 
 @ti.func
