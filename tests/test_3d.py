@@ -64,3 +64,40 @@ def test_3d_friction_is_isotropic_coulomb(small_chain):
             if not ok:
                 failures.append(f"a={a:.2f} load={load}: T={T}, want {want}")
     assert not failures, "\n".join(failures)
+
+
+def test_kinetic_friction_follows_a_rotating_pull(small_chain):
+    # SM Eq. 9 in 3D: a slipping bead feels T = -mu_k N T~ / |T~| at the current T~. One bead
+    # on the wall, held into it and pulled along the substrate by a stretched bond to the
+    # clamp (beads 1, 2, prescribed) at the in-plane angle a: it slips towards the clamp.
+    # Then the clamp is turned by 90 degrees about the bead, so T~ turns under a bead that
+    # keeps slipping; once the implicit step has advanced, its friction must point against the
+    # new T~ (a direction frozen when the bead began to slip would point against the old one).
+    mu, ratio = 0.05, 0.8
+    model = small_chain(N=3, dim=3, mu=(mu,), mu_k_ratio=ratio, self_contact=False,
+                        k_st=2.25e2)                   # a soft bond: it relaxes in ~2e-3 >> the run
+    state = State(model)
+    implicit = make_integrator("implicit", model, state)
+
+    def clamp_at(a, x0):
+        e = np.array([np.cos(a), -0.3, np.sin(a)])
+        e /= np.linalg.norm(e)
+        x = np.zeros((1, 3, 3))
+        x[0, 0] = x0
+        x[0, 1] = x0 + 1.2 * model.b0 * e              # a bond stretched by 20%
+        x[0, 2] = x[0, 1] + model.b0 * e
+        state.set_positions(x)
+
+    clamp_at(0.0, np.array([0.0, 0.99 * model.y_c, 0.0]))      # on the wall, N from the pull
+    implicit.advance(10, 1e-5, 0.0)
+    clamp_at(0.5 * np.pi, state.x.to_numpy()[0, 0])
+    implicit.advance(10, 1e-5, 0.0)
+    implicit.publish_forces()
+    assert implicit.mode.to_numpy()[0, 0] == SLIP, "the bead is not slipping: no test"
+    T_tilde = state.f.to_numpy()[0, 0] - state.f_s.to_numpy()[0, 0]
+    T_tilde[1] = 0.0
+    N = state.f_s.to_numpy()[0, 0, 1]
+    want = -ratio * mu * N * T_tilde / np.linalg.norm(T_tilde)
+    assert N > 0 and np.abs(T_tilde[2]) > 10 * np.abs(T_tilde[0])   # T~ now along z
+    T = state.f_s.to_numpy()[0, 0]
+    np.testing.assert_allclose(T[[0, 2]], want[[0, 2]], rtol=0, atol=1e-9 * mu * N)

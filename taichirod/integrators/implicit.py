@@ -6,12 +6,14 @@ i-2..i+2, so beads five apart are perturbed together), the LJ wall analytically,
 self-contact pairs, far off the band, as rank-one terms by the Woodbury identity
 (contact_jacobian.py). Friction (SM Eq. 9) is an active set at the new state: a
 stuck bead keeps its in-plane position while |T~| <= mu N, a slipping one feels
--mu_k N T~/|T~| while |T~| > mu N; the step is re-solved until the set is consistent. Where
+-mu_k N T~/|T~| while |T~| > mu N (its direction T~/|T~| taken at the end of the step
+before: in 3D one step late); the step is re-solved until the set is consistent. Where
 neither holds (stuck, |T~| > mu N; slipping, |T~| <= mu N: the explicit rule chatters), the
-bead slides on the threshold, |T~| = mu N, the limit of that chatter (a Filippov sliding mode),
-for the rest of the step (after a rejected step those beads restart by the explicit rule). A set
-still inconsistent after 8 passes is taken as it is once dt <= CHATTER dt_cap (8.5e-5 for the
-paper's chain, ~400 AB2 steps): the explicit rule chatters on that scale too.
+bead slides on the threshold, |T~| = mu N, the limit of that chatter (a Filippov sliding mode,
+along the direction of T~ where it entered it), for the rest of the step (after a rejected
+step those beads restart by the explicit rule). A set still inconsistent after 8 passes is
+taken as it is once dt <= CHATTER dt_cap (8.5e-5 for the paper's chain, ~400 AB2 steps): the
+explicit rule chatters on that scale too.
 Step size: the local error e = (I - dt J)^-1 (r_{n+1} - r_n - dt v_n) / 2 (v_n the last
 step's velocity; the stiff filter, see _error) is held below tol L; a step whose Newton matrix
 has a non-positive pivot (an unstable mode faster than 1/dt, which backward Euler would damp)
@@ -344,9 +346,8 @@ class BackwardEuler:
                         new = STICK                        # it would move backwards
                     elif fr.norm() < self.state.mu_k[r] * lj_normal(y, eps, sig):
                         new = SLIP                         # kinetic friction is enough
-                if new == SLIP or new == THRESHOLD:
-                    if new != old:
-                        self.slip_dir[r, i] = t / ti.max(t_mag, 1e-300)
+                if new == SLIP or (new == THRESHOLD and new != old):   # SLIP: T~ of now, and
+                    self.slip_dir[r, i] = t / ti.max(t_mag, 1e-300)      # so a step late in 3D
                 if (new == STICK or new == SLIP) and new != old and (self.visited[r, i] >> new) & 1:
                     new = THRESHOLD                        # it cycles: slide on mu N
                     self.visited[r, i] |= 1 << 8
