@@ -9,7 +9,7 @@ loop-to-loop spread (observers/coiling.steady_coil). Writes benchmarks/results/c
 (after each run, so an interrupted run keeps what it has) and coiling.png, and prints a table.
 
     python benchmarks/bench_coiling.py [--quick] [--ab2]
-    python benchmarks/bench_coiling.py --ensemble 6 [--beads-per-Lg 4]   # the run-to-run spread
+    python benchmarks/bench_coiling.py --ensemble 6 [--beads-per-Lg 4] [--diameter-over-Lg 0.25]   # run-to-run spread
     python benchmarks/bench_coiling.py --fixed-diameter   # refinement at a fixed string thickness
 """
 from __future__ import annotations
@@ -110,22 +110,24 @@ def plot(runs, ref, path):
     plt.close(fig)
 
 
-def ensemble(members: int, beads_per_Lg: int) -> None:
+def ensemble(members: int, beads_per_Lg: int, diameter_over_Lg: float = 0.0) -> None:
     """The same feed, its step u dt = L_g / 160 stretched by 2% per member (member k: (1 + 0.02 k),
     seed k): R's run-to-run spread, the error bar of one run's R, and the ensemble mean with its
     standard error. (The seed alone changes nothing: the initial noise, on the 2 hanging beads,
-    has decayed before the string lands.)"""
+    has decayed before the string lands.) diameter_over_Lg: as in feed()."""
     runs = []
-    path = OUT / f"coiling_ensemble_bpl{beads_per_Lg}.json"
+    tag = f"_d{diameter_over_Lg:g}" if diameter_over_Lg else ""
+    path = OUT / f"coiling_ensemble_bpl{beads_per_Lg}{tag}.json"
     for seed in range(members):
         runs.append(feed(beads_per_Lg=beads_per_Lg, step=0.025 * beads_per_Lg / 4 * (1 + 0.02 * seed),
-                         seed=seed))
+                         seed=seed, diameter_over_Lg=diameter_over_Lg))
         r = runs[-1]
         print(f"member {seed}: R/L_g {r['R_over_Lg']:.4f} (sd {r['sd_over_Lg']:.3f}, {r['steady_records']} "
               f"records), loops {r['n_loops']:.2f}, contact/L_g {r['contact_over_Lg']:.3f}, {r['wall_s']:.1f} s",
               flush=True)
         R = np.array([x["R_over_Lg"] for x in runs])
-        summary = {"beads_per_Lg": beads_per_Lg, "members": len(runs), "R_mean": R.mean(),
+        summary = {"beads_per_Lg": beads_per_Lg, "diameter_over_Lg": runs[0]["diameter_over_Lg"],
+                   "members": len(runs), "R_mean": R.mean(),
                    "R_run_sd": R.std(ddof=1) if len(R) > 1 else None,
                    "R_sem": R.std(ddof=1) / np.sqrt(len(R)) if len(R) > 1 else None,
                    "runs": [{k: v for k, v in x.items() if k != "rows"} for x in runs]}
@@ -184,13 +186,15 @@ def main():
     p.add_argument("--ensemble", type=int, default=0, help="instead: an ensemble of this many "
                    "members of one feed (steps 2%% apart)")
     p.add_argument("--beads-per-Lg", type=int, default=4, help="with --ensemble: the resolution")
+    p.add_argument("--diameter-over-Lg", type=float, default=0.0, help="with --ensemble: the contact "
+                   "diameter / L_g held (default 0: b0)")
     p.add_argument("--fixed-diameter", action="store_true", help="instead: refine at a fixed contact "
                    "diameter L_g / 4 (4 to 16 beads per L_g, ~20 minutes)")
     args = p.parse_args()
     runtime.init()
     OUT.mkdir(exist_ok=True)
     if args.ensemble:
-        return ensemble(args.ensemble, args.beads_per_Lg)
+        return ensemble(args.ensemble, args.beads_per_Lg, args.diameter_over_Lg)
     if args.fixed_diameter:
         return fixed_diameter()
     ref = json.loads(AB2.read_text()) if AB2.exists() and not args.quick else None
