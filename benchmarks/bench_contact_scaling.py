@@ -20,7 +20,6 @@ import numpy as np
 import taichi as ti
 
 from taichirod.forces import excluded_volume
-from taichirod.forces.cell_list import NeighbourList
 from taichirod.integrators import make_integrator
 from taichirod.state import State
 from taichirod.studies.coiling import coil_model
@@ -69,7 +68,7 @@ def time_steps(N, method, seconds):
         best = min(best, (time.perf_counter() - t0) / n)
     row = {"N": N, "method": method, "us_per_step": best * 1e6, "steps": 3 * n}
     if method == "cell_list":
-        nl = NeighbourList.of(state)
+        nl = state.neighbours
         row["pairs"] = int(nl.n_pairs.to_numpy()[0])
         row["builds_in_run"] = int(nl.builds.to_numpy()[0])
         row["us_per_build"] = time_build(nl) * 1e6

@@ -120,12 +120,7 @@ def render_series(pvd_path, out_png=None, movie=None, frames_dir=None, field: st
     ``parallel_scale``. dim: 2 or 3 framing, default 2 when every z is 0.
     Camera and colour range are fixed over all frames of the series.
     """
-    if out_png is None and movie is None and frames_dir is None:
-        raise ValueError("nothing to write: give out_png, movie or frames_dir")
-    if movie is not None and Path(movie).suffix.lower() not in (".mp4", ".gif"):
-        raise ValueError(f"movie must be .mp4 or .gif, got {movie}")
-    if camera is not None and set(camera) - CAMERA_KEYS:
-        raise ValueError(f"unknown camera keys {set(camera) - CAMERA_KEYS}; allowed {CAMERA_KEYS}")
+    _check_outputs(out_png, movie, frames_dir, camera)
     series = read_series(pvd_path)
     if not series:
         raise ValueError(f"{pvd_path}: empty series")
@@ -137,41 +132,19 @@ def render_series(pvd_path, out_png=None, movie=None, frames_dir=None, field: st
         dim = 2 if np.all(points[:, 2] == 0) else 3
     if tube_radius is None:
         tube_radius = 0.5 * np.linalg.norm(np.diff(beads[0], axis=0), axis=1).mean()
-
-    # Substrate: a slab under the chain whose top face is the plane y = 0.
-    lo, hi = points.min(axis=0) - tube_radius, points.max(axis=0) + tube_radius
-    pad = 2 * tube_radius + 0.05 * np.ptp(points[:, 0])
-    substrate = pv.Box(bounds=(lo[0] - pad, hi[0] + pad, -pad, 0.0, lo[2] - pad, hi[2] + pad))
-    lo = np.minimum(lo, [lo[0] - pad, -pad, lo[2] - pad])
-    hi = np.maximum(hi, [hi[0] + pad, 0.0, hi[2] + pad])
-
+    substrate, lo, hi = _substrate(points, tube_radius)
     width, height = window_size
     cam = _auto_camera(lo, hi, dim, width / height)
     cam.update(camera or {})
-
     label = field if meshes[0].point_data[field].ndim == 1 else f"|{field}|"
     font = max(8, round(height / 36))
-    bar = dict(title=label, color="black", vertical=False, position_x=0.55, position_y=0.8,
-               width=0.4, height=0.1, title_font_size=font, label_font_size=font)
-    if field in CATEGORICAL:
-        names, colors = CATEGORICAL[field]
-        style = dict(cmap=list(colors), clim=(-0.5, len(names) - 0.5), n_colors=len(names),
-                     annotations=dict(enumerate(names)), scalar_bar_args=dict(bar, n_labels=0))
-    else:
-        vmin = min(v.min() for v in values)
-        vmax = max(max(v.max() for v in values), vmin + 1e-12)
-        style = dict(cmap="viridis", clim=(vmin, vmax), scalar_bar_args=bar)
+    style = _colour_style(field, label, values, font)
 
     def tube(i):
-        pts, vals = beads[i], values[i]
-        if field in CATEGORICAL:   # one colour per bead, switching half-way between beads
-            pts, vals = _split_bonds(pts, vals)
-        line = pv.PolyData(pts, lines=np.concatenate([[len(pts)], np.arange(len(pts))]))
-        line.point_data[label] = vals
-        return line.tube(radius=tube_radius, n_sides=24, capping=True)
+        return _tube(beads[i], values[i], field, label, tube_radius)
 
     indices = range(len(meshes)) if movie is not None or frames_dir is not None else [len(meshes) - 1]
-    written, gif_frames, mp4 = [], [], None
+    out = _Outputs(out_png, movie, frames_dir, window_size, fps)
     _headless()
     plotter = pv.Plotter(off_screen=True, window_size=(width, height))
     try:
@@ -181,35 +154,101 @@ def render_series(pvd_path, out_png=None, movie=None, frames_dir=None, field: st
         plotter.add_mesh(chain, scalars=label, smooth_shading=True, **style)
         plotter.scalar_bars[label].SetTextPositionToPrecedeScalarBar()   # labels above, title below
         _set_camera(plotter, cam)
-        if frames_dir is not None:
-            Path(frames_dir).mkdir(parents=True, exist_ok=True)
-        if movie is not None and Path(movie).suffix.lower() == ".mp4":
-            mp4 = imageio_ffmpeg.write_frames(str(movie), (width, height), fps=fps, codec="libx264",
-                                              macro_block_size=2, ffmpeg_log_level="error")
-            mp4.send(None)
+        out.open()
         for i in indices:
             chain.copy_from(tube(i))
             plotter.add_text(_caption(meshes[i], series[i][0]), position=(0.015, 0.9), viewport=True,
                              font_size=font, color="black", name="caption")
             plotter.reset_camera_clipping_range()
-            img = plotter.screenshot(return_img=True)
-            if frames_dir is not None:
-                written.append(Path(frames_dir) / f"frame_{i:06d}.png")
-                Image.fromarray(img).save(written[-1])
-            if mp4 is not None:
-                mp4.send(np.ascontiguousarray(img))
-            elif movie is not None:
-                gif_frames.append(Image.fromarray(img).convert("P", palette=Image.Palette.ADAPTIVE))
-        if out_png is not None:
-            Image.fromarray(img).save(out_png)
-            written.append(Path(out_png))
-        if gif_frames:
-            gif_frames[0].save(movie, save_all=True, append_images=gif_frames[1:],
-                               duration=round(1000 / fps), loop=0)
-        if movie is not None:
-            written.append(Path(movie))
+            out.frame(i, plotter.screenshot(return_img=True))
+        out.finish()
     finally:
-        if mp4 is not None:
-            mp4.close()
+        out.close()
         plotter.close()
-    return written
+    return out.written
+
+
+def _check_outputs(out_png, movie, frames_dir, camera) -> None:
+    if out_png is None and movie is None and frames_dir is None:
+        raise ValueError("nothing to write: give out_png, movie or frames_dir")
+    if movie is not None and Path(movie).suffix.lower() not in (".mp4", ".gif"):
+        raise ValueError(f"movie must be .mp4 or .gif, got {movie}")
+    if camera is not None and set(camera) - CAMERA_KEYS:
+        raise ValueError(f"unknown camera keys {set(camera) - CAMERA_KEYS}; allowed {CAMERA_KEYS}")
+
+
+def _tube(pts, vals, field, label, radius):
+    """The chain of one frame as a tube coloured by vals."""
+    if field in CATEGORICAL:   # one colour per bead, switching half-way between beads
+        pts, vals = _split_bonds(pts, vals)
+    line = pv.PolyData(pts, lines=np.concatenate([[len(pts)], np.arange(len(pts))]))
+    line.point_data[label] = vals
+    return line.tube(radius=radius, n_sides=24, capping=True)
+
+
+def _substrate(points, tube_radius):
+    """A slab under the chain whose top face is the plane y = 0, and the bounds (lo, hi) of
+    the chain and the slab together."""
+    lo, hi = points.min(axis=0) - tube_radius, points.max(axis=0) + tube_radius
+    pad = 2 * tube_radius + 0.05 * np.ptp(points[:, 0])
+    slab = pv.Box(bounds=(lo[0] - pad, hi[0] + pad, -pad, 0.0, lo[2] - pad, hi[2] + pad))
+    lo = np.minimum(lo, [lo[0] - pad, -pad, lo[2] - pad])
+    hi = np.maximum(hi, [hi[0] + pad, 0.0, hi[2] + pad])
+    return slab, lo, hi
+
+
+def _colour_style(field, label, values, font) -> dict:
+    """add_mesh keywords: one colour per state for a categorical field, else viridis over the
+    range of every frame."""
+    bar = dict(title=label, color="black", vertical=False, position_x=0.55, position_y=0.8,
+               width=0.4, height=0.1, title_font_size=font, label_font_size=font)
+    if field in CATEGORICAL:
+        names, colors = CATEGORICAL[field]
+        return dict(cmap=list(colors), clim=(-0.5, len(names) - 0.5), n_colors=len(names),
+                    annotations=dict(enumerate(names)), scalar_bar_args=dict(bar, n_labels=0))
+    vmin = min(v.min() for v in values)
+    vmax = max(max(v.max() for v in values), vmin + 1e-12)
+    return dict(cmap="viridis", clim=(vmin, vmax), scalar_bar_args=bar)
+
+
+class _Outputs:
+    """Where render_series's frames go: frame PNGs, an mp4 (streamed to ffmpeg) or a gif,
+    and the still of the last frame; ``written`` lists the files in order."""
+
+    def __init__(self, out_png, movie, frames_dir, window_size, fps):
+        self.out_png, self.movie, self.frames_dir = out_png, movie, frames_dir
+        self.window_size, self.fps = window_size, fps
+        self.written, self.gif, self.mp4, self.last = [], [], None, None
+
+    def open(self):
+        if self.frames_dir is not None:
+            Path(self.frames_dir).mkdir(parents=True, exist_ok=True)
+        if self.movie is not None and Path(self.movie).suffix.lower() == ".mp4":
+            self.mp4 = imageio_ffmpeg.write_frames(str(self.movie), tuple(self.window_size),
+                                                   fps=self.fps, codec="libx264",
+                                                   macro_block_size=2, ffmpeg_log_level="error")
+            self.mp4.send(None)
+
+    def frame(self, i, img):
+        self.last = img
+        if self.frames_dir is not None:
+            self.written.append(Path(self.frames_dir) / f"frame_{i:06d}.png")
+            Image.fromarray(img).save(self.written[-1])
+        if self.mp4 is not None:
+            self.mp4.send(np.ascontiguousarray(img))
+        elif self.movie is not None:
+            self.gif.append(Image.fromarray(img).convert("P", palette=Image.Palette.ADAPTIVE))
+
+    def finish(self):
+        if self.out_png is not None:
+            Image.fromarray(self.last).save(self.out_png)
+            self.written.append(Path(self.out_png))
+        if self.gif:
+            self.gif[0].save(self.movie, save_all=True, append_images=self.gif[1:],
+                             duration=round(1000 / self.fps), loop=0)
+        if self.movie is not None:
+            self.written.append(Path(self.movie))
+
+    def close(self):
+        if self.mp4 is not None:
+            self.mp4.close()

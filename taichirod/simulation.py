@@ -42,8 +42,7 @@ class Simulation:
         self.observers = list(observers)
         self.chunk = chunk
         self.frame_steps = None if frame_every is None else max(1, int(round(frame_every / self.dt)))
-        self._elastic = Probe(model, self.state, [n for n in model.terms.names()
-                                                   if n in ("stretch", "bend", "excluded_volume")])
+        self._elastic = Probe(model, self.state, kind="elastic")
         self.compile_s = 0.0
         self.wall_s = 0.0
 

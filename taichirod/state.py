@@ -5,6 +5,7 @@ import numpy as np
 import taichi as ti
 
 from . import runtime
+from .forces.cell_list import NeighbourList
 from .model import Model
 
 
@@ -37,6 +38,8 @@ class State:
         self.steps = 0                               # time steps taken
         self.clamp_drop = model.eps_start * model.L  # distance the clamp has moved down [2 b0]
         self.set_positions(model.initial_positions())
+        # the pairs near contact (self-contact: the excluded-volume term, the contact Jacobian)
+        self.neighbours = NeighbourList(self) if model.terms.self_contact else None
 
     @ti.func
     def release(self, r, clamp_v):

@@ -1,4 +1,4 @@
-"""Synthetic chains for the VTK and render tests (no simulation needed)."""
+"""Synthetic chains for the tests (no simulation needed)."""
 import numpy as np
 
 
@@ -12,3 +12,10 @@ def helix(n=40, k=0):
     """A vertical helix of n beads, stretching with k."""
     s = np.linspace(0.0, 4 * np.pi, n)
     return np.column_stack([2.0 * np.cos(s), 0.5 + (0.5 + 0.05 * k) * s, 2.0 * np.sin(s)])
+
+
+def bead_helix(N, b0, radius, pitch, y0):
+    """N beads b0 apart on a helix about the vertical axis, rising by `pitch` per turn."""
+    turn = np.hypot(2 * np.pi * radius, pitch)
+    phi = 2 * np.pi * b0 * np.arange(N) / turn
+    return np.column_stack([radius * np.cos(phi), y0 + pitch * phi / (2 * np.pi), radius * np.sin(phi)])

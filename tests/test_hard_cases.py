@@ -14,6 +14,7 @@ from taichirod.protocols import make_feed
 from taichirod.simulation import Simulation
 from taichirod.state import State
 from taichirod.studies.coiling import coil_model
+from shapes import bead_helix
 
 
 def stable_dt(model):
@@ -41,13 +42,6 @@ def run(model, x, t_end, samples=30, n_free=None, clamp_v=0.0):
     return np.array(out), state.x.to_numpy()[0]
 
 
-def helix(N, b0, radius, pitch, y0):
-    """N beads b0 apart on a helix about the vertical axis, rising by `pitch` per turn."""
-    turn = np.hypot(2 * np.pi * radius, pitch)
-    phi = 2 * np.pi * b0 * np.arange(N) / turn
-    return np.column_stack([radius * np.cos(phi), y0 + pitch * phi / (2 * np.pi), radius * np.sin(phi)])
-
-
 def assert_stable(trace, passive=True):
     energy, overlap, _ = trace.T
     assert overlap.max() < 0.1, f"interpenetration {overlap.max():.3f} sigma"
@@ -60,7 +54,7 @@ def test_a_coil_stack_collapsing_under_its_weight():
     # substrate: the stack slides down and out under its weight and its bending, the beads
     # of one turn pressed into the grooves of the turn below. Measured: 5.8% of sigma.
     model = coil_model(fed=14.75, mu=1.0)                          # N = 120
-    x = helix(model.N, model.b0, float(model.L_g[0]), 2 * model.sigma, 1.05 * model.sigma)
+    x = bead_helix(model.N, model.b0, float(model.L_g[0]), 2 * model.sigma, 1.05 * model.sigma)
     trace, y = run(model, x, t_end=0.15)
     assert_stable(trace)
     assert y[-1, 1] < 0.6 * x[-1, 1]                                # it did collapse
@@ -87,7 +81,7 @@ def test_a_thousand_beads():
     # N = 1000: a 10-turn stack of touching turns of radius 2 L_g, a short run (the list's
     # capacity and the hashed grid at scale; 1000 beads in contact).
     model = coil_model(fed=124.75, mu=0.5)                          # N = 1000
-    x = helix(model.N, model.b0, 2 * float(model.L_g[0]), 2 * model.sigma, 1.05 * model.sigma)
+    x = bead_helix(model.N, model.b0, 2 * float(model.L_g[0]), 2 * model.sigma, 1.05 * model.sigma)
     trace, _ = run(model, x, t_end=0.004, samples=4)
     assert_stable(trace)
 

@@ -87,19 +87,18 @@ def test_one_long_step_through_self_contact(with_contact_jacobian):
     converges and x1 solves the step, checked by an independent force evaluation (Probe).
     Without them (the contacts lagged) the same step does not converge."""
     from taichirod.forces import Probe
-    from taichirod.forces.cell_list import NeighbourList
     from taichirod.integrators import make_integrator
     from taichirod.state import State
-    from test_hard_cases import helix
+    from shapes import bead_helix
 
     model = paper_model(N=60, dim=3, substrate=False, k_ex=9.0e4)   # k_ex b0^2 = k_b
-    x0 = helix(model.N, model.b0, radius=2.0, pitch=1.8 * model.sigma, y0=50.0)
+    x0 = bead_helix(model.N, model.b0, radius=2.0, pitch=1.8 * model.sigma, y0=50.0)
     state = State(model)
     state.set_positions(x0[None])
     force = Probe(model, state)
     force.evaluate()
     f0 = np.abs(state.f.to_numpy()).max()
-    n_pairs = len(NeighbourList.of(state).pairs())
+    n_pairs = len(state.neighbours.pairs())
     dt = 200 * model.gamma / model.k_ex
     be = make_integrator("implicit", model, state, tol=1e9, dt_init=dt, dt_cap=dt)
     be.has_contact = with_contact_jacobian            # compile-time switch, before the first launch
@@ -115,3 +114,64 @@ def test_one_long_step_through_self_contact(with_contact_jacobian):
     residual = model.gamma * (x1 - x0)[: model.N - 2] / dt - f1
     assert np.abs(residual).max() < 1e-6 * f0
     assert np.abs(x1 - x0).max() > 0.05 * model.sigma  # the turns did move apart
+
+
+@pytest.mark.parametrize("reach", [None, 3])
+def test_newton_band_is_the_terms_jacobian(reach, monkeypatch):
+    """The implicit Newton matrix is assembled from the terms (forces.Term): A = diag I - dF/dx
+    over the free beads, by coloured finite differences from each "fd" term's declared reach,
+    plus the analytic ones (the LJ wall on y). Checked against the dense -dF/dx of the same
+    terms by central differences (Probe) at a random 3D shape touching the wall: every entry
+    in the band, and nothing of -dF/dx outside it. reach = 3: bend declares a wider stencil
+    than it has, and the band (half width D (reach + 1) - 1) widens with it."""
+    import taichi as ti
+
+    from taichirod.forces import Probe, Term, bend
+    from taichirod.integrators import make_integrator
+    from taichirod.state import State
+
+    if reach is not None:
+        build = bend.build
+        monkeypatch.setattr(bend, "build", lambda m, s: Term(**{**build(m, s).__dict__, "reach": reach}))
+    model = paper_model(N=10, dim=3, self_contact=False)
+    state = State(model)
+    rng = np.random.default_rng(7)
+    x = state.x.to_numpy()
+    x[0, :, [0, 2]] += rng.normal(0.0, 0.1 * model.b0, size=(2, model.N))
+    x[0, :2, 1] = 0.95 * model.sigma                      # two beads in the LJ wall
+    state.set_positions(x)
+    be = make_integrator("implicit", model, state)
+    diag = 3.0
+
+    @ti.kernel
+    def band():
+        be._band(0, diag)
+
+    band()
+    A, D, w, nf = be.A.to_numpy()[0], model.dim, be.w, model.N - 2
+    assert w == D * ((reach or 2) + 1) - 1
+    probe = Probe(model, state, ["stretch", "bend"])
+    n = nf * D
+    J = np.zeros((n, n))
+    h = 1e-6 * model.b0
+    for col in range(n):
+        for sgn in (1.0, -1.0):
+            y = x.copy()
+            y[0, col // D, col % D] += sgn * h
+            state.set_positions(y)
+            probe.evaluate()
+            J[:, col] -= sgn * state.f.to_numpy()[0, :nf].reshape(-1) / (2 * h)
+    for i in range(2):                                    # the wall: -dN/dy on y
+        y0 = x[0, i, 1]
+        q6 = (model.sigma / y0) ** 6
+        J[i * D + 1, i * D + 1] += model.eps_LJ * q6 * (156.0 * q6 - 42.0) / y0**2
+    dense = np.zeros((n, n))
+    for k in range(n):
+        for m in range(2 * w + 1):
+            if 0 <= k + m - w < n:
+                dense[k, k + m - w] = A[k, m]
+    dense -= diag * np.eye(n)
+    scale = np.abs(J).max()
+    offsets = np.abs(np.subtract.outer(np.arange(n), np.arange(n)))
+    assert np.abs(J[offsets > w]).max(initial=0.0) == 0.0   # -dF/dx lies inside the band
+    np.testing.assert_allclose(dense, J, rtol=0, atol=1e-5 * scale)

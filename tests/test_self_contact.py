@@ -7,7 +7,7 @@ import taichi as ti
 
 from conftest import check_minus_gradient, probe
 from taichirod.forces import excluded_volume
-from taichirod.forces.cell_list import SKIN, NeighbourList, check_overflow
+from taichirod.forces.cell_list import SKIN, check_overflow
 from taichirod.state import State
 
 
@@ -43,7 +43,8 @@ class Search:
 
     def __init__(self, model, state, method):
         self.state, self.N, self.D = state, model.N, model.dim
-        self._force, self._energy = excluded_volume.build(model, state, method)
+        term = excluded_volume.build(model, state, method)
+        self._force, self._energy = term.force, term.energy
         self.e = ti.field(ti.f64, shape=())
 
     @ti.kernel
@@ -123,7 +124,7 @@ def test_cell_list_finds_exactly_the_all_pairs_set(N, dim, small_chain, rng):
     # origin at negative coordinates (the hashed grid's collisions and signs).
     model = small_chain(N=N, dim=dim)
     state = State(model)
-    nl = NeighbourList.of(state)
+    nl = state.neighbours
     side = (N * (2 * model.sigma) ** dim / 3.0) ** (1.0 / dim)       # ~3 beads per cell
     configs = [rng.uniform(0.0, side, size=(N, dim)),
                crumpled(N, dim, rng) - 1.0e3 * np.ones(dim)]
@@ -140,7 +141,7 @@ def test_verlet_list_stays_exact_within_half_the_skin(dim, small_chain, rng):
     # (r < 2 sigma) among the listed ones are the all-pairs contacts. A larger move rebuilds.
     model = small_chain(N=200, dim=dim)
     state = State(model)
-    nl = NeighbourList.of(state)
+    nl = state.neighbours
     x = crumpled(model.N, dim, rng)
     state.set_positions(x[None])
     nl.pairs()
@@ -166,7 +167,7 @@ def test_overflow_of_the_list_is_reported(small_chain, rng):
     # N = 100 beads inside one bead: N (N - 1) / 2 - (N - 1) pairs > 16 N, the list's capacity.
     model = small_chain(N=100, dim=3)
     state = State(model)
-    nl = NeighbourList.of(state)
+    nl = state.neighbours
     assert check_overflow(state) == ""
     state.set_positions(rng.uniform(0.0, 0.1 * model.sigma, size=(1, model.N, 3)))
     nl.pairs()

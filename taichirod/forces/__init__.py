@@ -1,13 +1,25 @@
-"""One module per term; ``build_forces`` composes the active ones into one ti.func.
+"""One module per term; each module's ``build(model, state)`` returns a ``Term``.
 
-Each module's ``build(model, state)`` returns ``(force, energy)``: ti.funcs of the rod
-index r that add the term's force into ``state.f`` and return its energy. Only the
-terms named by ``model.terms`` are built, so an inactive term is never compiled.
+A Term carries the term's ti.funcs of the rod index r, ``force(r)`` (adds its force into
+``state.f``) and ``energy(r)``, and what a solver needs to differentiate it: its ``kind``
+("elastic", "field" or "wall": the substrate, whose friction the integrators apply) and its
+``jacobian``, for the Newton matrix of the implicit and incremental solvers:
+
+- "fd": coloured finite differences, from ``reach`` (a bead's force depends on beads
+  i - reach .. i + reach, so beads 2 reach + 1 apart are perturbed together);
+- "pairs": the contact pairs of ``pairs`` (a NeighbourList), by the Woodbury identity
+  (integrators/contact_jacobian.py);
+- "none": the force does not depend on the positions;
+- a ti.func ``jacobian(r, A, w)``: adds -dF/dx analytically into the band A[r, k, m]
+  (row k = i D + a, column k + m - w).
+
+Only the terms named by ``model.terms`` are built, so an inactive term is never compiled. A
+new term is one module here and one line in MODULES (and its flag in model.Terms).
 """
-
 import taichi as ti
 
 from . import bend, excluded_volume, gravity, stretch, substrate
+from .term import Term  # noqa: F401 (the interface, re-exported)
 
 MODULES = {
     "stretch": stretch,
@@ -16,15 +28,19 @@ MODULES = {
     "substrate": substrate,
     "gravity": gravity,
 }
+"""Every term, in the order of evaluation: internal terms -> substrate (reads the internal
+force) -> gravity."""
 
-
-def build_forces(model, state, names=None):
-    """ti.funcs (total_force(r), total_energy(r)) over the active terms, in the order
-    internal terms -> substrate (reads the internal force) -> gravity."""
+def build_terms(model, state, names=None) -> dict:
+    """name -> Term of the named terms (default: the active ones), in MODULES order."""
     names = model.terms.names() if names is None else list(names)
-    built = [MODULES[n].build(model, state) for n in names]
-    forces = [b[0] for b in built]
-    energies = [b[1] for b in built]
+    return {n: MODULES[n].build(model, state) for n in MODULES if n in names}
+
+
+def compose(model, state, terms):
+    """ti.funcs (total_force(r), total_energy(r)) of the given Terms, in their order."""
+    forces = [t.force for t in terms]
+    energies = [t.energy for t in terms]
     f = state.f
 
     @ti.func
@@ -44,13 +60,20 @@ def build_forces(model, state, names=None):
     return total_force, total_energy
 
 
+def build_forces(model, state, names=None):
+    """compose() of the named terms (default: the active ones)."""
+    return compose(model, state, list(build_terms(model, state, names).values()))
+
+
 @ti.data_oriented
 class Probe:
-    """Force and energy of a chosen set of terms at given positions (tests, observers)."""
+    """Force and energy of a chosen set of terms at given positions (tests, observers): the
+    named ones (default: the active ones), of the given kind only if one is given."""
 
-    def __init__(self, model, state, names=None):
+    def __init__(self, model, state, names=None, kind=None):
         self.state = state
-        self._force, self._energy = build_forces(model, state, names)
+        terms = [t for t in build_terms(model, state, names).values() if kind in (None, t.kind)]
+        self._force, self._energy = compose(model, state, terms)
         self.e = ti.field(ti.f64, shape=model.R)
 
     @ti.kernel

@@ -7,6 +7,7 @@ which turns the O(b0 / L) error of the clamped end into O((b0 / L)^2)."""
 import taichi as ti
 
 from ..model import Model
+from .term import Term
 
 
 def build(model: Model, state):
@@ -59,4 +60,4 @@ def build(model: Model, state):
             e += 0.5 * stiffness(r, i) * beta * beta
         return e
 
-    return force, energy
+    return Term(force, energy, kind="elastic", jacobian="fd", reach=2)

@@ -16,8 +16,6 @@ over 3^D cells per bead. Measured (benchmarks/bench_contact_scaling.py, 3D, a st
 touching turns): self-contact adds ~25% to a step at every N from 100 to 10,000, and a
 rebuild costs about two steps.
 """
-import weakref
-
 import numpy as np
 import taichi as ti
 
@@ -31,19 +29,11 @@ overlapping far beyond any physical pile (a diverged run), reported by :func:`ch
 
 _PRIMES = (73856093, 19349663, 83492791)
 
-_shared = weakref.WeakKeyDictionary()
-
 
 @ti.data_oriented
 class NeighbourList:
-    """The pair list of one State, shared by every force build on it."""
-
-    @classmethod
-    def of(cls, state) -> "NeighbourList":
-        """The list of ``state`` (made on first use)."""
-        if state not in _shared:
-            _shared[state] = cls(state)
-        return _shared[state]
+    """The pair list of one State (``State.neighbours``), shared by every force build on it
+    and by the implicit solvers' contact Jacobian."""
 
     def __init__(self, state):
         model = state.model
@@ -143,7 +133,7 @@ class NeighbourList:
 
 def check_overflow(state) -> str:
     """'' while the list of ``state`` (if it has one) held every pair, else why not."""
-    nl = _shared.get(state)
+    nl = state.neighbours
     lost = 0 if nl is None else int(nl.overflow.to_numpy().max())
     if lost == 0:
         return ""

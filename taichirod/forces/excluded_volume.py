@@ -7,7 +7,7 @@ Two searches for the pairs, chosen by N: all pairs, O(N^2) per step, for N <= AL
 """
 import taichi as ti
 
-from .cell_list import NeighbourList
+from .term import Term
 
 ALL_PAIRS_MAX_N = 12
 """Largest N searched by all pairs. Measured on a 3D coil (contact force alone, per step):
@@ -53,7 +53,7 @@ def build(model, state, method: str | None = None):
                     e += pair(r, i, j, with_force)
             return e
     else:
-        nl = NeighbourList.of(state)
+        nl = state.neighbours
         pair_i, pair_j, n_pairs = nl.pair_i, nl.pair_j, nl.n_pairs
 
         @ti.func
@@ -72,4 +72,4 @@ def build(model, state, method: str | None = None):
     def energy(r) -> ti.f64:
         return each_pair(r, False)
 
-    return force, energy
+    return Term(force, energy, kind="elastic", jacobian="pairs", pairs=state.neighbours)

@@ -1,6 +1,8 @@
 """Gravity, SM: F_i^g = -m g e_y, U_g = m g sum_i y_i, with m g = EI (L/L_g)^3 b0 / L^3."""
 import taichi as ti
 
+from .term import Term
+
 
 def build(model, state):
     x, f, mg = state.x, state.f, state.mg
@@ -18,4 +20,4 @@ def build(model, state):
             e += mg[r] * x[r, i][1]
         return e
 
-    return force, energy
+    return Term(force, energy, kind="field", jacobian="none")

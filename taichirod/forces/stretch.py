@@ -2,6 +2,8 @@
 F_i = -k_st [(b_{i-1} - b0) u_{i-1} - (b_i - b0) u_i]."""
 import taichi as ti
 
+from .term import Term
+
 
 def build(model, state):
     x, f = state.x, state.f
@@ -23,4 +25,4 @@ def build(model, state):
             e += 0.5 * k_st * ((x[r, i + 1] - x[r, i]).norm() - b0) ** 2
         return e
 
-    return force, energy
+    return Term(force, energy, kind="elastic", jacobian="fd", reach=1)

@@ -5,6 +5,7 @@ T~_j the in-plane part of the internal force. Must run after the internal terms.
 import taichi as ti
 
 from ..friction import FREE, SLIP, STICK
+from .term import Term
 
 
 def lj_force(y, eps, sig):
@@ -24,6 +25,27 @@ def lj_stiffness(y, eps, sig):
     return eps * q6 * (156.0 * q6 - 42.0) / (y * y)
 
 
+@ti.func
+def tangential(force):
+    """T~: the in-plane part of a force (its normal component y zeroed)."""
+    t = force
+    t[1] = 0.0
+    return t
+
+
+@ti.func
+def coulomb(t, n, mu, mu_k, may_stick):
+    """SM Eq. 9, the explicit rule, for a bead pressed by n under the in-plane force t:
+    (T, STICK) with T = -t while |t| <= mu n (and may_stick), else (-mu_k n t / |t|, SLIP)."""
+    fs = -t
+    mode = STICK
+    t_mag = t.norm()
+    if not (t_mag <= mu * n and may_stick):
+        fs = -mu_k * n / t_mag * t
+        mode = SLIP
+    return fs, mode
+
+
 def build(model, state):
     x, f, f_s, v, friction = state.x, state.f, state.f_s, state.v, state.friction
     mu, mu_k, n_free = state.mu, state.mu_k, state.n_free
@@ -38,20 +60,11 @@ def build(model, state):
             y = x[r, i][1]
             if i < n_free[r] and y < y_c:
                 n_i = lj_normal(y, eps, sig)
-                t_int = f[r, i]
-                t_int[1] = 0.0                    # T~: the in-plane internal force
-                t_mag = t_int.norm()
-                sticks = t_mag <= mu[r] * n_i
+                t_int = tangential(f[r, i])       # T~: the in-plane internal force
+                may_stick = True
                 if ti.static(use_v_th):
-                    v_t = v[r, i]
-                    v_t[1] = 0.0
-                    sticks = sticks and (v_t.norm() < v_th or t_mag == 0.0)
-                if sticks:
-                    fs = -t_int
-                    state_i = STICK
-                else:
-                    fs = -mu_k[r] * n_i / t_mag * t_int
-                    state_i = SLIP
+                    may_stick = tangential(v[r, i]).norm() < v_th or t_int.norm() == 0.0
+                fs, state_i = coulomb(t_int, n_i, mu[r], mu_k[r], may_stick)
                 fs[1] = n_i
             f_s[r, i] = fs
             friction[r, i] = state_i
@@ -68,4 +81,12 @@ def build(model, state):
                 e += eps * (q6 * q6 - q6 + 0.25)
         return e
 
-    return force, energy
+    @ti.func
+    def jacobian(r, A: ti.template(), w: ti.template()):
+        """-dN/dy of the LJ wall on the y rows (friction is the integrators' own rule)."""
+        for i in range(n_free[r]):
+            y = x[r, i][1]
+            if y < y_c:
+                A[r, i * D + 1, w] += lj_stiffness(y, eps, sig)
+
+    return Term(force, energy, kind="wall", jacobian=jacobian)

@@ -15,8 +15,6 @@ residual keeps them, so a converged Newton iteration still solves the same step.
 """
 import taichi as ti
 
-from ..forces.cell_list import NeighbourList
-
 PAIRS_PER_BEAD = 3
 """Capacity per bead: a bead of a coil touches ~2 others, of a dense pile up to 6 (3 pairs)."""
 
@@ -26,10 +24,11 @@ MAX_PAIRS = 600
 
 @ti.data_oriented
 class ContactJacobian:
-    def __init__(self, model, state):
+    def __init__(self, model, state, pairs):
+        """pairs: the NeighbourList of the excluded-volume term (its Term.pairs)."""
         R, N, D = model.R, model.N, model.dim
         self.model, self.state = model, state
-        self.nl = NeighbourList.of(state)
+        self.nl = pairs
         self.capacity = min(PAIRS_PER_BEAD * N, MAX_PAIRS)
         M = self.capacity
         self.p_i = ti.field(ti.i32, shape=(R, M))

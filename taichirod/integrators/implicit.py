@@ -26,16 +26,26 @@ from enum import IntEnum
 import taichi as ti
 
 from ..errors import SimulationError
-from ..forces import build_forces
-from ..forces.substrate import lj_normal, lj_stiffness
-from ..friction import FREE, SLIP, STICK
+from ..forces import build_terms, compose
+from ..forces.substrate import coulomb, lj_normal, lj_stiffness, tangential
+from ..friction import FREE, SLIP, STICK, THRESHOLD
 from .contact_jacobian import ContactJacobian
 
-THRESHOLD = 3    # sliding with |T~| = mu N (reported as SLIP)
 CHATTER = 1e-2   # an inconsistent friction set is taken at dt <= CHATTER dt_cap
 NEWTON_TOL = 1e-8  # Newton stops when no bead moves more than this [b0]
 SET_TOL = 1e-9     # slack of the friction-set checks: relative on mu N, absolute on v [u]
 QUANTUM = 1e-5   # the time unit in which the simulation loop hands out durations [2 b0 / u]
+MAX_PASSES = 8   # friction-set passes per attempt
+REFRESH = 4      # modified Newton: the Jacobian is refreshed every REFRESH iterations
+ENTERED = 1 << 8  # visited[r, i]: bits 0-3 the modes tried this step, this bit: entered THRESHOLD
+TRIED = ENTERED - 1
+
+
+class Step(IntEnum):
+    """The outcome of one attempt at a step (_try_step; the incremental solver's too)."""
+    FAILED = 0                # Newton failed, or the friction set did not settle
+    SOLVED = 1                # solved with a consistent friction set
+    CHATTER = 2               # solved with the last, unsettled set (dt <= CHATTER dt_cap)
 
 
 class Count(IntEnum):
@@ -43,7 +53,7 @@ class Count(IntEnum):
     ACCEPTED = 0
     REJECTED_ERROR = 1        # the local error estimate was above tol L
     REJECTED_NEWTON = 2       # Newton did not converge (or put a bead into the wall)
-    REJECTED_FRICTION = 3     # the friction set did not settle in 8 passes
+    REJECTED_FRICTION = 3     # the friction set did not settle in MAX_PASSES passes
     REJECTED_UNSTABLE = 4     # dt > 1 / (the growth rate of an unstable mode): see _advance
     NEWTON = 5                # Newton iterations, all attempts
     PASSES = 6                # friction-set passes, all attempts
@@ -65,7 +75,13 @@ class BackwardEuler:
             raise ValueError("substrate.v_th: the implicit integrator has no velocity threshold; use ab2")
         self.model, self.state = model, state
         R, N, D = model.R, model.N, model.dim
-        self.w = 3 * D - 1                                  # half bandwidth in DOFs
+        terms = build_terms(model, state)
+        internal = [t for t in terms.values() if t.kind != "wall"]
+        local = [t for t in internal if t.jacobian == "fd"]
+        self.reach = max(t.reach for t in local)            # a bead's force: beads i +- reach
+        self.w = D * (self.reach + 1) - 1                   # half bandwidth in DOFs
+        self._analytic = [t.jacobian for t in terms.values() if callable(t.jacobian)]
+        pairs = [t.pairs for t in terms.values() if t.jacobian == "pairs"]
         self.tangential = tuple(a for a in range(D) if a != 1)
         vec = ti.types.vector(D, ti.f64)
         self.A = ti.field(ti.f64, shape=(R, N * D, 2 * self.w + 1))   # banded Jacobian
@@ -83,11 +99,10 @@ class BackwardEuler:
         self.cut = ti.field(ti.i32, shape=R)                # 1: the last attempt was rejected
         self.h = ti.field(ti.f64, shape=R)                  # the next step size per rod
         self.counts = ti.field(ti.i64, shape=(R, len(Count)))  # by Count
-        internal = [n for n in model.terms.names() if n != "substrate"]
-        self._internal, _ = build_forces(model, state, internal)
-        self._local, _ = build_forces(model, state, ["stretch", "bend"])
-        self.has_contact = bool(model.terms.self_contact)
-        self.contact = ContactJacobian(model, state) if self.has_contact else None
+        self._internal, _ = compose(model, state, internal)
+        self._local, _ = compose(model, state, local)
+        self.has_contact = bool(pairs)
+        self.contact = ContactJacobian(model, state, pairs[0]) if pairs else None
         tau_b = (model.gamma / model.b0) * model.L**4 / model.EI   # bending time of the strip
         self.tol = tol
         self.dt_cap = tau_b / 400.0 if dt_cap is None else dt_cap
@@ -176,12 +191,13 @@ class BackwardEuler:
 
     @ti.func
     def _band(self, r, diag):
-        """A = diag I - dF/dx of stretch and bend (coloured finite differences: a bead's force
-        depends on beads i-2..i+2, so beads five apart are perturbed together) and of the LJ
-        wall (analytic, on y); the prescribed beads' rows are the identity."""
+        """A = diag I - dF/dx of the terms: coloured finite differences for those of Jacobian
+        "fd" (a bead's force depends on beads i - reach .. i + reach, so beads 2 reach + 1
+        apart are perturbed together), then the analytic ones (the LJ wall, on y); the
+        prescribed beads' rows are the identity. The contact pairs come after (_factor_all)."""
         x, f, n_free = ti.static(self.state.x, self.state.f, self.state.n_free)
-        N, D, w = ti.static(self.model.N, self.model.dim, self.w)
-        eps, sig, y_c = ti.static(self.model.eps_LJ, self.model.sigma, self.model.y_c)
+        N, D, w, reach = ti.static(self.model.N, self.model.dim, self.w, self.reach)
+        colours = ti.static(2 * reach + 1)
         nf = n_free[r]
         self._local(r)
         for i in range(N):
@@ -193,23 +209,21 @@ class BackwardEuler:
                     self.A[r, k, m] = 0.0
                 self.A[r, k, w] = diag if i < nf else 1.0
         h_fd = 1e-7 * self.model.b0
-        for ca in range(5 * D):
+        for ca in range(colours * D):
             c, a = ca // D, ca % D
-            n_c = (nf - c + 4) // 5                         # beads c, c+5, c+10, ... < nf
+            n_c = (nf - c + colours - 1) // colours         # beads c, c + colours, ... < nf
             for q in range(n_c):
-                x[r, c + 5 * q][a] = self.xs[r, c + 5 * q][a] + h_fd
+                x[r, c + colours * q][a] = self.xs[r, c + colours * q][a] + h_fd
             self._local(r)
             for q in range(n_c):
-                i = c + 5 * q
+                i = c + colours * q
                 x[r, i][a] = self.xs[r, i][a]
-                for j in range(ti.max(0, i - 2), ti.min(nf, i + 3)):
+                for j in range(ti.max(0, i - reach), ti.min(nf, i + reach + 1)):
                     for bb in ti.static(range(D)):
                         self.A[r, j * D + bb, i * D + a - (j * D + bb) + w] -= \
                             (f[r, j][bb] - self.f_loc[r, j][bb]) / h_fd
-        for i in range(nf):
-            y = x[r, i][1]
-            if y < y_c:
-                self.A[r, i * D + 1, w] += lj_stiffness(y, eps, sig)
+        for k in ti.static(range(len(self._analytic))):
+            self._analytic[k](r, self.A, w)
 
     @ti.func
     def _factor_all(self, r):
@@ -287,7 +301,7 @@ class BackwardEuler:
         converged = 0
         it = 0
         while it < self.max_newton and converged == 0:
-            if it % 4 == 0 or self._contacts_changed(r):   # modified Newton: refresh every 4,
+            if it % REFRESH == 0 or self._contacts_changed(r):   # modified Newton: refresh,
                 self._jacobian(r, dt)                      # and when the contact pairs change
             self._residual(r, dt)
             self._solve(r)
@@ -318,13 +332,12 @@ class BackwardEuler:
         self._save_internal(r)
         changed = 0
         for i in range(n_free[r]):
-            t = self.f_int[r, i]
-            t[1] = 0.0                                     # T~
+            t = tangential(self.f_int[r, i])               # T~
             t_mag = t.norm()
             y = x[r, i][1]
             old = mode[r, i]
             new = FREE
-            if y < y_c and old == THRESHOLD and (self.visited[r, i] >> 8) & 1:
+            if y < y_c and old == THRESHOLD and self.visited[r, i] & ENTERED:
                 new = THRESHOLD                            # entered this step: it stays
             elif y < y_c:
                 mu_n = self.state.mu[r] * lj_normal(y, eps, sig)
@@ -350,7 +363,7 @@ class BackwardEuler:
                     self.slip_dir[r, i] = t / ti.max(t_mag, 1e-300)      # so a step late in 3D
                 if (new == STICK or new == SLIP) and new != old and (self.visited[r, i] >> new) & 1:
                     new = THRESHOLD                        # it cycles: slide on mu N
-                    self.visited[r, i] |= 1 << 8
+                    self.visited[r, i] |= ENTERED
                     self.slip_dir[r, i] = t / ti.max(t_mag, 1e-300)
             if new != old:
                 changed += 1
@@ -376,7 +389,7 @@ class BackwardEuler:
         self._solve(r)
         err, worst = 0.0, 0
         for i in range(n_free[r]):
-            tried = self.visited[r, i] & 0xFF
+            tried = self.visited[r, i] & TRIED
             e_i = 0.0
             if tried & (tried - 1) == 0:
                 for a in ti.static(range(D)):
@@ -396,11 +409,11 @@ class BackwardEuler:
         self._save_internal(r)
         for i in range(self.state.n_free[r]):
             if mode[r, i] == THRESHOLD:
-                t = self.f_int[r, i]
-                t[1] = 0.0
-                mode[r, i] = STICK
-                if t.norm() > self.state.mu[r] * lj_normal(x[r, i][1], eps, sig):
-                    mode[r, i] = SLIP
+                t = tangential(self.f_int[r, i])
+                n_i = lj_normal(x[r, i][1], eps, sig)
+                _, m = coulomb(t, n_i, self.state.mu[r], self.state.mu_k[r], True)
+                mode[r, i] = m
+                if m == SLIP:
                     self.slip_dir[r, i] = t / ti.max(t.norm(), 1e-300)
 
     @ti.func
@@ -417,8 +430,7 @@ class BackwardEuler:
             m = mode[r, i]
             y = x[r, i][1]
             if i < n_free[r] and y < y_c:
-                t = self.f_int[r, i]
-                t[1] = 0.0
+                t = tangential(self.f_int[r, i])
                 n_i = lj_normal(y, eps, sig)
                 if m == STICK:
                     fs = -t
@@ -454,6 +466,31 @@ class BackwardEuler:
             else:
                 x[r, i] += dt * v[r, i]
 
+    @ti.func
+    def _try_step(self, r, dt):
+        """One attempt at the step from x_n: Newton, then the friction set made consistent in up
+        to MAX_PASSES passes. Returns (its Step, the Count of the cause if it FAILED)."""
+        for i in range(self.model.N):
+            self.visited[r, i] = 1 << self.mode[r, i]
+        ok = Step.FAILED
+        failed = Count.REJECTED_FRICTION
+        passes = 0
+        while passes < MAX_PASSES and ok == Step.FAILED:
+            if self._newton(r, dt) == 0:
+                failed = Count.REJECTED_NEWTON
+                passes = MAX_PASSES
+            elif self._update_set(r, dt) == 0:
+                ok = Step.SOLVED
+            elif (passes == MAX_PASSES - 1 and dt <= CHATTER * self.dt_cap
+                  and self._newton(r, dt) == 1):
+                ok = Step.CHATTER
+            passes += 1
+        self.counts[r, Count.PASSES] += passes
+        if ok != Step.FAILED and self.negative[r] > 0:   # an unstable mode (buckling) grows at a
+            ok = Step.FAILED                               # rate above 1 / dt: backward Euler
+            failed = Count.REJECTED_UNSTABLE               # would damp it (1 / |1 - lambda dt|)
+        return ok, failed
+
     @ti.kernel
     def _advance(self, duration: ti.f64, clamp_v: ti.f64):
         x, v, n_free = ti.static(self.state.x, self.state.v, self.state.n_free)
@@ -464,31 +501,14 @@ class BackwardEuler:
             while t < duration * (1.0 - 1e-12):
                 dt = ti.min(self.h[r], duration - t)
                 self._start_step(r, dt, clamp_v)
-                for i in range(N):
-                    self.visited[r, i] = 1 << self.mode[r, i]
-                ok = 0                                     # 1 consistent, 2 chatter, 0 failed
-                failed = Count.REJECTED_FRICTION
-                passes = 0
-                while passes < 8 and ok == 0:
-                    if self._newton(r, dt) == 0:
-                        failed = Count.REJECTED_NEWTON
-                        passes = 8
-                    elif self._update_set(r, dt) == 0:
-                        ok = 1
-                    elif passes == 7 and dt <= CHATTER * cap and self._newton(r, dt) == 1:
-                        ok = 2                             # solved with the last set
-                    passes += 1
-                self.counts[r, Count.PASSES] += passes
-                if ok >= 1 and self.negative[r] > 0:      # an unstable mode (buckling) grows
-                    ok = 0                                 # at a rate above 1 / dt: backward
-                    failed = Count.REJECTED_UNSTABLE       # Euler would damp it (1 / |1 - lambda dt|)
+                ok, failed = self._try_step(r, dt)
                 err, worst = 0.0, 0
-                if ok >= 1:
+                if ok != Step.FAILED:
                     err, worst = self._error(r, dt)
                 if dt < 1e-12 * cap:                       # the step size collapsed
                     self.stalled[r] = 1
                     t = duration
-                elif ok >= 1 and err <= tol:
+                elif ok != Step.FAILED and err <= tol:
                     t += dt
                     for i in range(n_free[r]):
                         v[r, i] = (x[r, i] - self.xn[r, i]) / dt
@@ -504,13 +524,13 @@ class BackwardEuler:
                         self.counts[r, Count.TRUNCATED] += 1
                     self.h[r] = ti.min(cap, ti.max(self.h[r], dt) * ti.max(grow, 0.2))
                     self.counts[r, Count.ACCEPTED] += 1
-                    if ok == 2:
+                    if ok == Step.CHATTER:
                         self.counts[r, Count.CHATTER] += 1
                 else:
                     shrink = 0.25
                     if failed == Count.REJECTED_UNSTABLE:
                         shrink = 0.5
-                    elif ok >= 1:
+                    elif ok != Step.FAILED:
                         shrink = ti.max(0.2, 0.9 * ti.sqrt(tol / err))
                         failed = Count.REJECTED_ERROR
                         if self.xn[r, worst][1] < y_c or x[r, worst][1] < y_c:

@@ -23,10 +23,10 @@ import math
 
 import taichi as ti
 
-from ..forces import build_forces
+from ..forces import build_terms, compose
 from ..forces.substrate import lj_normal
 from ..friction import FREE, SLIP, STICK
-from .implicit import BackwardEuler, Count
+from .implicit import BackwardEuler, Count, Step
 
 SLID = 1e-3          # a bead slid when its friction reached (1 - SLID) c_i: |u_t| > ~22 eps
 MAX_NEWTON = 60      # Newton iterations per step before it is halved
@@ -57,10 +57,9 @@ class IncrementalMinimisation(BackwardEuler):
         R, N, D = model.R, model.N, model.dim
         self.drag, self.eps = float(drag), float(eps) * model.b0
         self.increment = INCREMENT * model.b0 / model.u if dt is None else float(dt)
-        internal = [n for n in model.terms.names() if n != "substrate"]
-        _, self._internal_energy = build_forces(model, state, internal)
-        self._wall_energy = (build_forces(model, state, ["substrate"])[1]
-                             if model.terms.substrate else None)
+        terms = build_terms(model, state).values()
+        _, self._internal_energy = compose(model, state, [t for t in terms if t.kind != "wall"])
+        _, self._wall_energy = compose(model, state, [t for t in terms if t.kind == "wall"])
         self.c = ti.field(ti.f64, shape=(R, N))            # c_i = mu_i N_i^n
         self.kinetic = ti.field(ti.i32, shape=(R, N))       # 1: mu_k (sliding), 0: mu (stuck)
         self.held = ti.field(ti.i32, shape=(R, N))          # 1: back to mu in this step, kept there
@@ -79,9 +78,7 @@ class IncrementalMinimisation(BackwardEuler):
         """Phi at the current positions; 1e300 with a free bead in the wall (or NaN)."""
         x, n_free = ti.static(self.state.x, self.state.n_free)
         sig = ti.static(self.model.sigma)
-        e = self._internal_energy(r)
-        if ti.static(self.model.terms.substrate):
-            e += self._wall_energy(r)
+        e = self._internal_energy(r) + self._wall_energy(r)
         k = 0.5 * self.drag * self.model.gamma / dt
         bad = 0
         for i in range(n_free[r]):
@@ -336,18 +333,18 @@ class IncrementalMinimisation(BackwardEuler):
                     if i < n_free[r] and x[r, i][1] < 0.9 * sig:   # no first guess in the wall
                         x[r, i][1] = self.xn[r, i][1]
                 self._lag(r)
-                ok = self._minimise(r, dt)
+                ok = self._minimise(r, dt)                  # Step.SOLVED (1) or FAILED (0)
                 passes = 1
-                while ok == 1 and self._update_friction(r, dt) > 0:
+                while ok == Step.SOLVED and self._update_friction(r, dt) > 0:
                     if passes == self.passes:                       # taken as it is
                         if ti.static(self.passes > 1):
                             self.counts[r, Count.CHATTER] += 1
-                        ok = 2
+                        ok = Step.CHATTER
                     else:
                         ok = self._minimise(r, dt)
                         passes += 1
                 self.counts[r, Count.PASSES] += passes
-                if ok:
+                if ok != Step.FAILED:
                     t += dt
                     for i in range(n_free[r]):
                         v[r, i] = (x[r, i] - self.xn[r, i]) / dt
