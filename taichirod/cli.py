@@ -106,6 +106,39 @@ def _floats(text: str) -> tuple[float, ...]:
     return values
 
 
+FIGURES = {
+    "phase-diagram": ("the P / PS / CS phase diagram (Fig. 2; --protocol pull: Fig. 4(e)) with the "
+                      "exact elastica's boundary and the paper's experiments",
+                      "taichirod.studies.phase_diagram:phase_diagram"),
+    "force-strain": ("f_x and f_y against eps_y at mu = 0.225 and 0.40 (Fig. 3), with the exact "
+                     "elastica", "taichirod.studies.force_strain:force_strain"),
+    "slip-hysteresis": ("x_end / L against eps_y at mu = 0.2, pushed and pulled back (Fig. 4(c, d)), "
+                        "with the elastica's threshold branch",
+                        "taichirod.studies.slip_hysteresis:slip_hysteresis"),
+}
+"""study NAME -> (help, module:function(out, quick, progress, **options) -> summary dict)."""
+
+STUDY_HELP = """taichirod study NAME [--out DIR] [--quick]: regenerate a result of the paper, as
+CSV data and a PNG figure in DIR (REPRODUCTION.md: the paper's claims against taichirod), or run
+the coiling study.
+
+examples:
+  taichirod study phase-diagram --out renders/figures
+  taichirod study phase-diagram --protocol pull --quick
+  taichirod study coiling --out runs/coil --heights 2,4,6 --fed 40"""
+
+
+def cmd_figure(args) -> int:
+    from importlib import import_module
+    module, function = FIGURES[args.study][1].split(":")
+    options = {"protocol": args.protocol} if args.study == "phase-diagram" else {}
+    summary = getattr(import_module(module), function)(
+        args.out, quick=args.quick, progress=not args.quiet and sys.stderr.isatty(), **options)
+    print(f"{args.study}{' (quick)' if args.quick else ''}: "
+          + ", ".join(f"{k} {v}" for k, v in summary.items()))
+    return 0
+
+
 def cmd_study(args) -> int:
     from .studies.coiling import coiling_study
     rows = coiling_study(args.out, heights=args.heights, L_over_Lg=args.L_over_Lg or (),
@@ -267,14 +300,31 @@ def parser() -> argparse.ArgumentParser:
     ren.add_argument("--size", type=_size, metavar="WxH", help="image size in pixels, e.g. 480x270 "
                      "(default: render.window_size)")
     ren.set_defaults(func=cmd_render)
+    _study_parser(sub, fmt)
+    return top
 
-    st = sub.add_parser("study", help="parameter studies: coiling", formatter_class=fmt,
-                        description="taichirod study coiling: feed a 3D string onto the substrate "
-                        "from each height H (in L_g) to a fed length, and push the paper's 3D case "
-                        "at each L/L_g; writes OUT/coiling.csv (the steady coil radius / L_g, loops, "
-                        "contact length, deepest interpenetration) and OUT/coiling.png.\n\n"
-                        "example: taichirod study coiling --out runs/coil --heights 2,4,6 --fed 40")
-    st.add_argument("study", choices=["coiling"], help="the study to run")
+
+def _study_parser(sub, fmt) -> None:
+    """The study verb: coiling, and one subcommand per figure of the paper (FIGURES)."""
+    top = sub.add_parser("study", help="parameter studies: coiling and the paper's figures",
+                         formatter_class=fmt, description=STUDY_HELP)
+    studies = top.add_subparsers(dest="study", required=True,
+                                 metavar="{" + ",".join(["coiling", *FIGURES]) + "}")
+    for name, (help_text, _) in FIGURES.items():
+        fig = studies.add_parser(name, help=help_text, description=help_text, formatter_class=fmt)
+        fig.add_argument("--out", default=f"runs/{name}", help=f"output folder (default runs/{name})")
+        fig.add_argument("--quick", action="store_true", help="a coarse version, under a minute")
+        fig.add_argument("--quiet", action="store_true", help="no progress bar")
+        if name == "phase-diagram":
+            fig.add_argument("--protocol", choices=["push", "pull"], default="push",
+                             help="push (Fig. 2) or pull back (Fig. 4(e)); default push")
+        fig.set_defaults(func=cmd_figure)
+    st = studies.add_parser("coiling", help="coil radius against feeding height", formatter_class=fmt,
+                            description="taichirod study coiling: feed a 3D string onto the substrate "
+                            "from each height H (in L_g) to a fed length, and push the paper's 3D case "
+                            "at each L/L_g; writes OUT/coiling.csv (the steady coil radius / L_g, loops, "
+                            "contact length, deepest interpenetration) and OUT/coiling.png.\n\n"
+                            "example: taichirod study coiling --out runs/coil --heights 2,4,6 --fed 40")
     st.add_argument("--out", required=True, help="output folder")
     st.add_argument("--heights", type=_floats, default=(1.0, 2.0, 4.0),
                     help="feeding heights H / L_g, comma-separated (default 1,2,4)")
@@ -300,7 +350,6 @@ def parser() -> argparse.ArgumentParser:
                     "core each (default 1; above 1 a line per finished feed, no progress bars)")
     st.add_argument("--quiet", action="store_true", help="no progress bar")
     st.set_defaults(func=cmd_study)
-    return top
 
 
 def main(argv=None) -> int:

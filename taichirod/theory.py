@@ -220,3 +220,50 @@ def distance_to_curve(points_xy, curve_xy):
         t = np.clip(np.einsum("kmi,mi->km", R, D) / dd_safe, 0.0, 1.0) * (dd > 0.0)
         out[j:j + chunk] = np.sqrt(np.min(np.sum((R - t[..., None] * D) ** 2, axis=-1), axis=1))
     return out
+
+
+# ------------------------------------------------------- the sliding tip (Fig. 4(c))
+def _sliding_residual(p, eps, mu):
+    th, k, sx, oc, _ = _shoot(p[0], mu * p[1], p[1]).y[:, -1]
+    return [k / np.sqrt(eps), (oc - eps) / eps]
+
+
+def eps_slip(mu: float) -> float:
+    """The strain at which the pinned tip reaches the friction threshold, mu_c(eps) = mu
+    (exact Eq. 3); NaN if mu_c stays below mu up to areal contact."""
+    e_max = eps_areal_contact()
+    top = solve_pinned(0.999 * e_max).mu_c
+    if mu >= top:
+        return float("nan")
+    return float(brentq(lambda e: solve_pinned(e).mu_c - mu, 1e-6, 0.999 * e_max, xtol=1e-12))
+
+
+def sliding_x_end(mu: float, eps_values) -> np.ndarray:
+    """The slip distance |x_end| / L of the quasi-static push with the tip on the friction
+    threshold: pinned (0) up to eps_slip(mu), then sliding with f_x = mu f_y (the elastica
+    with a free tip position, theta'(1) = 0 and int (1 - cos theta) = eps_y; the tip at
+    x = int sin theta), by continuation in eps_y. NaN past areal contact."""
+    eps = np.asarray(eps_values, dtype=float)
+    out = np.full(eps.shape, np.nan)
+    e_star = eps_slip(mu)
+    flat, res = eps.ravel(), out.reshape(-1)
+    res[(flat >= 0.0) & ~(flat > e_star)] = 0.0          # pinned (everything if e_star is NaN)
+    if np.isnan(e_star):
+        return out
+    pin = solve_pinned(e_star)
+    p = np.array([pin.kappa0, pin.fy])
+    e_prev = e_star
+    for i in np.argsort(flat):
+        e = flat[i]
+        if not e > e_star:
+            continue
+        for sub in np.linspace(e_prev, e, max(2, int(np.ceil((e - e_prev) / 0.005)) + 1))[1:]:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)
+                p = fsolve(_sliding_residual, p, args=(sub, mu), xtol=1e-13)
+        e_prev = e
+        th = _shoot(p[0], mu * p[1], p[1]).y[:, -1]
+        if np.max(np.abs(_sliding_residual(p, e, mu))) > 1e-8 or abs(th[0]) >= 0.5 * np.pi:
+            break                                          # no sliding elastica (areal contact)
+        res[i] = abs(th[2])
+    return out

@@ -261,3 +261,12 @@ def test_same_scene_and_seed_give_byte_identical_files(tmp_path):
     drop = ("wall_s", "compile_s", "total_s")
     assert {k: v for k, v in s[0].items() if k not in drop} == {k: v for k, v in s[1].items() if k not in drop}
     assert s[0]["scene"]["seed"] == 0 and s[0]["versions"]["taichi"].startswith("1.7")
+
+
+def test_study_of_a_figure_writes_its_csv_and_png(tmp_path):
+    # taichirod study NAME --quick: the figure's CSV and PNG in --out, one summary line
+    p = taichirod("study", "slip-hysteresis", "--quick", "--out", str(tmp_path), "--quiet")
+    assert p.returncode == 0, p.stderr
+    assert (tmp_path / "slip_hysteresis.csv").stat().st_size > 100
+    assert (tmp_path / "slip_hysteresis.png").stat().st_size > 1000
+    assert p.stdout.strip().splitlines()[-1].startswith("slip-hysteresis (quick): rows ")
