@@ -21,10 +21,10 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from taichirod.compare import compare_pinned  # noqa: E402
 from taichirod.model import paper_model  # noqa: E402
-from taichirod.protocols import Segment, make_protocol  # noqa: E402
+from taichirod.protocols import make_protocol  # noqa: E402
 from taichirod.simulation import Simulation  # noqa: E402
+from taichirod.studies import discretization  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
@@ -37,17 +37,9 @@ def run(model, segments, integrator, **kw):
 
 
 def pinned(N, clamp, k_st_factor, integrator, dt=None, tol=None):
-    model = paper_model(N=N, length=14.0, mu=(1.0,), self_contact=False, clamp=clamp,
-                        k_st=2.25e5 * k_st_factor, initial="buckled", eps_start=0.1)
-    segs = [Segment(0.02, 0.0, "wait", False, pinned=True), Segment(0.05, 0.0, "wait", True)]
-    opts = {"tol": tol} if tol else None
-    sim, snap = run(model, segs, integrator, dt=dt, integrator_options=opts)
-    c = compare_pinned(snap.x[0], snap.substrate[0].sum(axis=0), model.EI)
-    return {"study": "pinned", "integrator": integrator, "N": N, "clamp": clamp,
-            "k_st_factor": k_st_factor, "dt": sim.dt if integrator == "ab2" else None, "tol": tol,
-            "steps": sim.state.steps, "wall_s": sim.wall_s, "compile_s": sim.compile_s,
-            "state": snap.states[0], "shape_error": c.shape_error, "fy_error": c.fy_error,
-            "mu_error": c.mu_error}
+    """studies/discretization.pinned, timed by its stepping alone."""
+    r = discretization.pinned(N, clamp, k_st_factor, integrator, dt=dt, tol=tol)
+    return {**r, "study": "pinned", "shape_error": r["shape_error_over_L"], "wall_s": r["stepping_s"]}
 
 
 def slip(integrator, dt=None, tol=None):

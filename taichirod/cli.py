@@ -115,6 +115,14 @@ FIGURES = {
     "slip-hysteresis": ("x_end / L against eps_y at mu = 0.2, pushed and pulled back (Fig. 4(c, d)), "
                         "with the elastica's threshold branch",
                         "taichirod.studies.slip_hysteresis:slip_hysteresis"),
+    "shapes": ("the pinned shape (0.10, 1.0) against the exact elastica, the critical P state "
+               "(0.35, 1.0), examples of P, PS, CS (Fig. 4(a, b))", "taichirod.studies.shapes:shapes"),
+    "gravity": ("L / L_g from 0 to 20 at mu = 0.2, N = 100, pushed to eps_y = 0.5 in 2D, 3D and "
+                "continuously: where the strip slips, folds and loops (Fig. 4(f))",
+                "taichirod.studies.gravity:gravity"),
+    "discretization": ("the pinned state's shape and force errors against N = 10 .. 240, paper and "
+                       "second-order clamp, with the fitted slopes (the SM's bond-length figure)",
+                       "taichirod.studies.discretization:discretization"),
 }
 """study NAME -> (help, module:function(out, quick, progress, **options) -> summary dict)."""
 

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from taichirod import theory
-from taichirod.studies import force_strain, phase_diagram, slip_hysteresis
+from taichirod.studies import (discretization, force_strain, gravity, phase_diagram, shapes,
+                               slip_hysteresis)
 
 
 def read(path):
@@ -97,3 +98,43 @@ def test_sliding_branch_starts_where_the_pinned_tip_reaches_the_threshold():
     assert x[0] == 0.0 and x[1] < 1e-9
     assert 0.0 < x[2] < 1e-3 and x[2] < x[3] < x[4]
     assert np.isnan(theory.eps_slip(1.0))                 # mu_c < 1 up to areal contact
+
+
+def test_discretization_converges_at_first_and_second_order(tmp_path):
+    # SM "bond length dependence": against the exact elastica the pinned shape's error falls
+    # as N^-1 with the paper's clamp (k_b at the clamp vertex, O(b0 / L)) and as N^-2 with the
+    # second-order clamp (forces/bend.py); N = 30 halves N = 15's error (paper clamp).
+    summary = discretization.discretization(tmp_path, quick=True)
+    rows = read(tmp_path / "discretization.csv")
+    assert list(rows[0]) == discretization.COLUMNS and all(r["state"] == "P" for r in rows)
+    assert -1.3 < summary["paper"]["slopes"]["shape_error_over_L"] < -0.7
+    assert -2.5 < summary["second_order"]["slopes"]["shape_error_over_L"] < -1.6
+    e = summary["paper"]["shape_error"]
+    assert e[30] < 0.6 * e[15]
+
+
+def test_shapes_pinned_is_the_elastica_and_the_examples_are_their_states(tmp_path):
+    # Fig. 4(a): the pinned state at (0.10, 1.0) lies on the exact elastica to the N = 30
+    # chain's first-order error (6e-3 L measured; < 1e-2 L); (b) (0.35, 1.0) is still P; the
+    # examples at (0.10, 1.0), (0.40, 0.6), (0.25, 0.2) are P, PS and CS.
+    summary = shapes.shapes(tmp_path, quick=True)
+    rows = read(tmp_path / "shapes.csv")
+    assert list(rows[0]) == shapes.COLUMNS and len(rows) == 5 * 29
+    assert summary["a"]["state"] == "P" and summary["a"]["shape_error_over_L"] < 1e-2
+    assert summary["b"]["state"] == "P"
+    assert [summary[k]["state"] for k in ("P", "PS", "CS")] == ["P", "PS", "CS"]
+
+
+def test_gravity_study_maps_states_and_folds(tmp_path):
+    # The gravity sweep's quick map (2D, N = 50, L / L_g = 0, 6, 12, 18): without gravity the
+    # strip at (0.15, 0.2) is pinned, as the exact elastica says (mu_c(0.15) = 0.196 < 0.2);
+    # its weight makes the tip slip (the SM's sag: not P at L / L_g = 6); a fold is flagged
+    # exactly when two beads |i - j| >= 2 overlap.
+    summary = gravity.gravity(tmp_path, quick=True)
+    rows = read(tmp_path / "gravity.csv")
+    assert list(rows[0]) == gravity.COLUMNS
+    at = {(r["reading"], float(r["L_over_Lg"]), round(float(r["eps_y"]), 4)): r for r in rows}
+    assert at[("2d", 0.0, 0.15)]["state"] == "P" and at[("2d", 6.0, 0.15)]["state"] != "P"
+    for r in rows:
+        assert (int(r["folded"]) == 1) == (float(r["overlap_over_sigma"]) > 0)
+    assert summary["2d"]["state_at_paper_point"] == at[("2d", 6.0, 0.15)]["state"]

@@ -1,0 +1,114 @@
+"""Fig. 4(f) and the SM's gravity figure: the strip of N = 100 beads at mu = 0.2 under its
+weight, L / L_g from 0 to 20, pushed quasi-statically to eps_y = 0.5 (records every 0.025),
+in 2D and in 3D, and in 2D also pushed continuously (the cycle protocol's push, records on the
+way). Each record says the state (P / PS / CS), whether the strip has folded onto itself (two
+beads |i - j| >= 2 within 2 sigma: self-contact) and, in 3D, the loops of its contact line.
+
+The paper shows a self-folded strip at L / L_g ~= 6, N = 100 (Fig. 4(f)); the study measures
+the first L / L_g that folds at its eps_y = 0.15 and the first eps_y that folds at L / L_g = 6,
+for each reading (2D, 3D, continuous push). Contacts are as stiff as in scenes/fold_2d.toml
+(k_ex = 9e4, the paper's bending k_b; its 500 lets beads pass through each other)."""
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from ..model import paper_model
+from ..observers.base import Observer
+from ..observers.coiling import coiling_rows, max_interpenetration
+from ..protocols import make_protocol
+from ..simulation import Simulation
+from .pushes import write_rows
+
+MU, K_EX, PAPER_EPS, PAPER_G = 0.2, 9.0e4, 0.15, 6.0
+COLUMNS = ["reading", "L_over_Lg", "eps_y", "state", "folded", "overlap_over_sigma", "n_loops",
+           "n_contact", "x_end_over_L"]
+READINGS = {"2d": (2, "push"), "3d": (3, "push"), "2d_continuous": (2, "cycle")}
+"""name -> (dim, protocol)."""
+
+
+class Folds(Observer):
+    def __init__(self, reading):
+        self.reading = reading
+
+    def begin(self, sim) -> None:
+        self.model, self.rows, self.top = sim.model, [], -1.0
+
+    def sample(self, snap) -> None:
+        eps = float(snap.eps_y[0])
+        if not snap.record or eps < self.top - 1e-12:         # the push only (cycle: no pull)
+            return
+        self.top = eps
+        m = self.model
+        for r, coil in enumerate(coiling_rows(snap, m)):
+            overlap = max_interpenetration(snap.x[r], m.sigma, m.chain_gap)
+            self.rows.append({"reading": self.reading, "L_over_Lg": m.L_over_Lg[r], "eps_y": eps,
+                              "state": snap.states[r], "folded": int(overlap > 0.0),
+                              "overlap_over_sigma": overlap / m.sigma, "n_loops": coil["n_loops"],
+                              "n_contact": int(snap.contact[r].sum()),
+                              "x_end_over_L": float(snap.x[r, 0, 0] / m.L)})
+
+
+def gravity(out, quick: bool = False, progress: bool = False) -> dict:
+    """Run the study; writes OUT/gravity.csv and .png. Returns per reading the first folding
+    L / L_g at eps_y = 0.15, the first folding eps_y at L / L_g = 6, and the wall time."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    G = (0.0, 6.0, 12.0, 18.0) if quick else tuple(float(g) for g in range(0, 21))
+    N, eps_max, d_eps = (50, 0.3, 0.05) if quick else (100, 0.5, 0.025)
+    rows, summary = [], {}
+    for reading, (dim, kind) in READINGS.items():
+        if quick and reading == "3d":
+            continue
+        model = paper_model(N=N, dim=dim, mu=(MU,) * len(G), L_over_Lg=G, k_ex=K_EX)
+        folds = Folds(reading)
+        segments = make_protocol(kind, model.L, model.u, eps_max, d_eps, 0.5)
+        t0 = time.perf_counter()
+        Simulation(model, segments, integrator="implicit", observers=[folds]).run(progress=progress)
+        rows += folds.rows
+        summary[reading] = {**first_folds(folds.rows), "wall_s": round(time.perf_counter() - t0, 1)}
+    write_rows(out / "gravity.csv", rows, COLUMNS)
+    plot(rows, out / "gravity.png")
+    return summary
+
+
+def first_folds(rows) -> dict:
+    """The first L / L_g folded at eps_y = 0.15 and the first eps_y folded at L / L_g = 6."""
+    at_eps = sorted(r["L_over_Lg"] for r in rows if abs(r["eps_y"] - PAPER_EPS) < 1e-9 and r["folded"])
+    at_G = sorted(r["eps_y"] for r in rows if r["L_over_Lg"] == PAPER_G and r["folded"])
+    state = [r["state"] for r in rows if r["L_over_Lg"] == PAPER_G and abs(r["eps_y"] - PAPER_EPS) < 1e-9]
+    return {"first_fold_L_over_Lg_at_eps_0.15": at_eps[0] if at_eps else None,
+            "first_fold_eps_at_L_over_Lg_6": round(at_G[0], 4) if at_G else None,
+            "state_at_paper_point": state[0] if state else None}
+
+
+def plot(rows, path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    readings = sorted({r["reading"] for r in rows}, key=list(READINGS).index)
+    fig, axes = plt.subplots(1, len(readings), figsize=(5 * len(readings), 4), squeeze=False,
+                             constrained_layout=True)
+    marks = {"P": ("^", "tab:green"), "PS": ("o", "tab:orange"), "CS": ("s", "tab:blue")}
+    for ax, reading in zip(axes[0], readings):
+        sel = [r for r in rows if r["reading"] == reading]
+        for state, (m, c) in marks.items():
+            s = [r for r in sel if r["state"] == state]
+            ax.scatter([r["L_over_Lg"] for r in s], [r["eps_y"] for r in s], marker=m, color=c,
+                       s=14, label=state)
+        f = [r for r in sel if r["folded"]]
+        ax.scatter([r["L_over_Lg"] for r in f], [r["eps_y"] for r in f], marker="x", color="k",
+                   s=30, label="folded (self-contact)")
+        loops = [r for r in sel if r["n_loops"] >= 1.0]
+        if loops:
+            ax.scatter([r["L_over_Lg"] for r in loops], [r["eps_y"] for r in loops], marker="o",
+                       facecolors="none", edgecolors="crimson", s=60, label="a loop")
+        ax.plot([PAPER_G], [PAPER_EPS], "*", color="crimson", ms=14, label="paper's Fig. 4(f)")
+        ax.set_xlabel(r"$L / L_g$")
+        ax.set_ylabel(r"$\epsilon_y$")
+        ax.set_title(reading.replace("_", ", "), fontsize=9)
+    axes[0][0].legend(fontsize=7, loc="upper right")
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
