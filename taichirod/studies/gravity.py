@@ -1,8 +1,9 @@
 """Fig. 4(f) and the SM's gravity figure: the strip of N = 100 beads at mu = 0.2 under its
-weight, L / L_g from 0 to 20, pushed quasi-statically to eps_y = 0.5 (records every 0.025),
-in 2D and in 3D, and in 2D also pushed continuously (the cycle protocol's push, records on the
-way). Each record says the state (P / PS / CS), whether the strip has folded onto itself (two
-beads |i - j| >= 2 within 2 sigma: self-contact) and, in 3D, the loops of its contact line.
+weight, L / L_g from 0 to 20 in steps of 2, pushed quasi-statically to eps_y = 0.5 (records
+every 0.025) in 2D, and in 3D (L / L_g = 0, 6, 12, 18, to eps_y = 0.3), and in 2D also pushed
+continuously (the cycle protocol's push, records on the way). Each record says the state
+(P / PS / CS), whether the strip has folded onto itself (two beads |i - j| >= 2 within
+2 sigma: self-contact) and, in 3D, the loops of its contact line.
 
 The paper shows a self-folded strip at L / L_g ~= 6, N = 100 (Fig. 4(f)); the study measures
 the first L / L_g that folds at its eps_y = 0.15 and the first eps_y that folds at L / L_g = 6,
@@ -10,6 +11,7 @@ for each reading (2D, 3D, continuous push). Contacts are as stiff as in scenes/f
 (k_ex = 9e4, the paper's bending k_b; its 500 lets beads pass through each other)."""
 from __future__ import annotations
 
+import sys
 import time
 from pathlib import Path
 
@@ -25,6 +27,10 @@ COLUMNS = ["reading", "L_over_Lg", "eps_y", "state", "folded", "overlap_over_sig
            "n_contact", "x_end_over_L"]
 READINGS = {"2d": (2, "push"), "3d": (3, "push"), "2d_continuous": (2, "cycle")}
 """name -> (dim, protocol)."""
+G_3D, EPS_3D = (0.0, 6.0, 12.0, 18.0), 0.3
+"""The 3D reading's L / L_g and last strain: the implicit solver takes ~3 minutes per 3D rod
+pushed to 0.5 here (33658 steps, 18801 rejected at L / L_g = 6), so 3D is sampled coarser.
+Not in --quick."""
 
 
 class Folds(Observer):
@@ -54,19 +60,22 @@ def gravity(out, quick: bool = False, progress: bool = False) -> dict:
     L / L_g at eps_y = 0.15, the first folding eps_y at L / L_g = 6, and the wall time."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    G = (0.0, 6.0, 12.0, 18.0) if quick else tuple(float(g) for g in range(0, 21))
+    G = (0.0, 6.0, 12.0, 18.0) if quick else tuple(float(g) for g in range(0, 21, 2))
     N, eps_max, d_eps = (50, 0.3, 0.05) if quick else (100, 0.5, 0.025)
     rows, summary = [], {}
     for reading, (dim, kind) in READINGS.items():
         if quick and reading == "3d":
             continue
-        model = paper_model(N=N, dim=dim, mu=(MU,) * len(G), L_over_Lg=G, k_ex=K_EX)
+        G_r, top = (G_3D, EPS_3D) if dim == 3 else (G, eps_max)
+        model = paper_model(N=N, dim=dim, mu=(MU,) * len(G_r), L_over_Lg=G_r, k_ex=K_EX)
         folds = Folds(reading)
-        segments = make_protocol(kind, model.L, model.u, eps_max, d_eps, 0.5)
+        segments = make_protocol(kind, model.L, model.u, top, d_eps, 0.5)
         t0 = time.perf_counter()
         Simulation(model, segments, integrator="implicit", observers=[folds]).run(progress=progress)
         rows += folds.rows
         summary[reading] = {**first_folds(folds.rows), "wall_s": round(time.perf_counter() - t0, 1)}
+        if progress:
+            print(f"gravity: {reading} done in {summary[reading]['wall_s']} s", file=sys.stderr)
     write_rows(out / "gravity.csv", rows, COLUMNS)
     plot(rows, out / "gravity.png")
     return summary
