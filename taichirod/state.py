@@ -38,8 +38,19 @@ class State:
         self.steps = 0                               # time steps taken
         self.clamp_drop = model.eps_start * model.L  # distance the clamp has moved down [2 b0]
         self.set_positions(model.initial_positions())
-        # the pairs near contact (self-contact: the excluded-volume term, the contact Jacobian)
-        self.neighbours = NeighbourList(self) if model.terms.self_contact else None
+        self._neighbours = None
+
+    @property
+    def neighbours(self) -> NeighbourList:
+        """The pairs near contact (the excluded-volume term's cell list, the implicit solvers'
+        contact Jacobian), made on first use: its fields are allocated only where needed."""
+        if self._neighbours is None:
+            self._neighbours = NeighbourList(self)
+        return self._neighbours
+
+    @property
+    def has_neighbours(self) -> bool:
+        return self._neighbours is not None
 
     @ti.func
     def release(self, r, clamp_v):

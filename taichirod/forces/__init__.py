@@ -7,7 +7,7 @@ A Term carries the term's ti.funcs of the rod index r, ``force(r)`` (adds its fo
 
 - "fd": coloured finite differences, from ``reach`` (a bead's force depends on beads
   i - reach .. i + reach, so beads 2 reach + 1 apart are perturbed together);
-- "pairs": the contact pairs of ``pairs`` (a NeighbourList), by the Woodbury identity
+- "pairs": the contact pairs of ``pairs()`` (a NeighbourList), by the Woodbury identity
   (integrators/contact_jacobian.py);
 - "none": the force does not depend on the positions;
 - a ti.func ``jacobian(r, A, w)``: adds -dF/dx analytically into the band A[r, k, m]

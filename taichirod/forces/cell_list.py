@@ -133,8 +133,7 @@ class NeighbourList:
 
 def check_overflow(state) -> str:
     """'' while the list of ``state`` (if it has one) held every pair, else why not."""
-    nl = state.neighbours
-    lost = 0 if nl is None else int(nl.overflow.to_numpy().max())
+    lost = int(state.neighbours.overflow.to_numpy().max()) if state.has_neighbours else 0
     if lost == 0:
         return ""
     return (f"self-contact: {lost} bead pairs beyond the list's {PAIRS_PER_BEAD} per bead; the "

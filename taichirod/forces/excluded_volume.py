@@ -72,4 +72,4 @@ def build(model, state, method: str | None = None):
     def energy(r) -> ti.f64:
         return each_pair(r, False)
 
-    return Term(force, energy, kind="elastic", jacobian="pairs", pairs=state.neighbours)
+    return Term(force, energy, kind="elastic", jacobian="pairs", pairs=lambda: state.neighbours)

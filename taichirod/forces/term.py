@@ -13,7 +13,7 @@ class Term:
     kind: str                    # "elastic" | "field" | "wall"
     jacobian: object = "fd"      # "fd" | "pairs" | "none" | ti.func jacobian(r, A, w)
     reach: int = 0               # "fd": beads i - reach .. i + reach move bead i's force
-    pairs: object = None         # "pairs": the NeighbourList
+    pairs: object = None         # "pairs": () -> the NeighbourList (made on first use)
 
     def __post_init__(self):
         if self.kind not in KINDS:

@@ -25,7 +25,7 @@ MAX_PAIRS = 600
 @ti.data_oriented
 class ContactJacobian:
     def __init__(self, model, state, pairs):
-        """pairs: the NeighbourList of the excluded-volume term (its Term.pairs)."""
+        """pairs: the NeighbourList of the excluded-volume term (its Term.pairs())."""
         R, N, D = model.R, model.N, model.dim
         self.model, self.state = model, state
         self.nl = pairs

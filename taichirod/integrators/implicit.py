@@ -102,7 +102,7 @@ class BackwardEuler:
         self._internal, _ = compose(model, state, internal)
         self._local, _ = compose(model, state, local)
         self.has_contact = bool(pairs)
-        self.contact = ContactJacobian(model, state, pairs[0]) if pairs else None
+        self.contact = ContactJacobian(model, state, pairs[0]()) if pairs else None
         tau_b = (model.gamma / model.b0) * model.L**4 / model.EI   # bending time of the strip
         self.tol = tol
         self.dt_cap = tau_b / 400.0 if dt_cap is None else dt_cap
