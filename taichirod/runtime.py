@@ -15,3 +15,13 @@ def init() -> None:
         ti.init(arch=ti.cpu, default_fp=ti.f64, default_ip=ti.i32, log_level=ti.WARN,
                 advanced_optimization=False)
         _ready = True
+
+
+def reset() -> None:
+    """Free every Taichi field and compiled kernel; the next init() starts afresh. Taichi never
+    frees a field on its own, and its CPU backend holds a bounded number of field trees: a long
+    process that builds many simulations (a test session) resets between them."""
+    global _ready
+    if _ready:
+        ti.reset()
+        _ready = False

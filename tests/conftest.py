@@ -2,6 +2,7 @@
 import numpy as np
 import pytest
 
+from taichirod import runtime
 from taichirod.forces import Probe
 from taichirod.model import paper_model
 from taichirod.state import State
@@ -60,3 +61,12 @@ def pytest_collection_modifyitems(config, items):
         for item in items:
             if "slow" in item.keywords:
                 item.add_marker(skip)
+
+
+@pytest.fixture(autouse=True, scope="module")
+def fresh_taichi():
+    """Every test module ends by freeing Taichi's fields (runtime.reset): a whole session
+    allocates more field trees than the CPU backend holds, and CI segfaulted inside Taichi at
+    the ~180th test without it."""
+    yield
+    runtime.reset()
