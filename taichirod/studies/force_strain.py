@@ -23,8 +23,9 @@ def force_strain(out, quick: bool = False, progress: bool = False) -> dict:
     d_eps, eps_max = (0.05, 0.45) if quick else (0.0125, 0.5)
     rows, model, wall = push_sweep(MU, kind="push", eps_max=eps_max, d_eps=d_eps, progress=progress)
     e_area = theory.eps_areal_contact()
+    pins = {e: theory.solve_pinned(e) for e in {r["eps_y"] for r in rows} if 0 < e < e_area}
     for r in rows:
-        pin = theory.solve_pinned(r["eps_y"]) if 0 < r["eps_y"] < e_area else None
+        pin = pins.get(r["eps_y"])                         # one solve per strain, not per mu
         r["fx_elastica"] = pin.fx if pin else float("nan")
         r["fy_elastica"] = pin.fy if pin else float("nan")
     write_rows(out / "force_strain.csv", rows, COLUMNS)

@@ -20,6 +20,7 @@ from ..observers.base import Observer
 from ..observers.coiling import coiling_rows, max_interpenetration
 from ..protocols import make_protocol
 from ..simulation import Simulation
+from .phase_diagram import MARK
 from .pushes import write_rows
 
 MU, K_EX, PAPER_EPS, PAPER_G = 0.2, 9.0e4, 0.15, 6.0
@@ -99,10 +100,9 @@ def plot(rows, path) -> None:
     readings = sorted({r["reading"] for r in rows}, key=list(READINGS).index)
     fig, axes = plt.subplots(1, len(readings), figsize=(5 * len(readings), 4), squeeze=False,
                              constrained_layout=True)
-    marks = {"P": ("^", "tab:green"), "PS": ("o", "tab:orange"), "CS": ("s", "tab:blue")}
     for ax, reading in zip(axes[0], readings):
         sel = [r for r in rows if r["reading"] == reading]
-        for state, (m, c) in marks.items():
+        for state, (m, c) in MARK.items():
             s = [r for r in sel if r["state"] == state]
             ax.scatter([r["L_over_Lg"] for r in s], [r["eps_y"] for r in s], marker=m, color=c,
                        s=14, label=state)

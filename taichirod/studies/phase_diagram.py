@@ -39,9 +39,10 @@ def phase_diagram(out, protocol: str = "push", quick: bool = False, progress: bo
     mu, d_eps, eps_max = grid(quick)
     rows, model, wall = push_sweep(mu, kind=protocol, eps_max=eps_max, d_eps=d_eps, progress=progress)
     cells = [r for r in rows if r["direction"] == ("pull" if protocol == "pull" else "push")]
-    mu_c = theory.mu_c_curve(np.array([r["eps_y"] for r in cells]))
-    for r, m in zip(cells, mu_c):
-        r["mu_c_elastica"] = float(m)
+    eps = sorted({r["eps_y"] for r in cells})              # one solve per strain, not per cell
+    mu_c = dict(zip(eps, theory.mu_c_curve(np.array(eps)).tolist()))
+    for r in cells:
+        r["mu_c_elastica"] = mu_c[r["eps_y"]]
     stem = out / f"phase_diagram_{protocol}"
     write_rows(stem.with_suffix(".csv"), cells, COLUMNS)
     plot(cells, protocol, stem.with_suffix(".png"))
