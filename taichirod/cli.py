@@ -363,7 +363,7 @@ def _study_parser(sub, fmt) -> None:
 def main(argv=None) -> int:
     args = parser().parse_args(argv)
     os.environ.setdefault("ENABLE_TAICHI_HEADER_PRINT", "False")   # before taichi is imported
-    from .simulation import SimulationError
+    from .errors import SimulationError
     try:
         return args.func(args)
     except SceneError as e:
@@ -373,7 +373,10 @@ def main(argv=None) -> int:
               file=sys.stderr)
     except KeyError as e:                         # render: a point field the series lacks
         print(f"taichirod: {e.args[0]}", file=sys.stderr)
-    except (SimulationError, OSError) as e:
+    except SimulationError as e:                  # the run went wrong: its files say so too
+        print(f"taichirod: {e}", file=sys.stderr)
+        return 3
+    except OSError as e:
         print(f"taichirod: {e}", file=sys.stderr)
     except KeyboardInterrupt:
         print("taichirod: interrupted; the files written so far are kept", file=sys.stderr)

@@ -13,6 +13,10 @@ import numpy as np
 B0_PAPER = 0.5
 """The paper's bond length in its own unit of length 2 b0."""
 
+ELASTIC_LOAD = 22.6
+"""The largest elastic load on one bead of the substrate, in EI / L^2: the largest clamp force of
+the exact pinned elastica, f_y = 22.60 at the areal-contact strain (theory.solve_pinned)."""
+
 CLAMP_FACTORS = {"paper": 1.0, "second_order": 2.0}
 """Bending stiffness of the clamp vertex over k_b, by clamp representation (forces/bend.py)."""
 
@@ -126,7 +130,23 @@ class Model:
         """
         bend = 4.0 * (3.0 + max(self.clamp_factor, 1.0)) * self.k_b / self.b0**2
         contact = 2.0 * (6 if self.dim == 2 else 12) * self.k_ex if self.terms.self_contact else 0.0
-        return (4.0 * self.k_st + bend + contact) / self.gamma
+        return (4.0 * self.k_st + bend + contact + self.wall_stiffness) / self.gamma
+
+    @property
+    def wall_load(self) -> float:
+        """An upper bound of the normal force on one bead [gamma u]: ELASTIC_LOAD EI / L^2, the
+        drag of the whole chain at the clamp speed, N gamma u, and its whole weight N m g (a
+        vertical strip standing on its tip)."""
+        return ELASTIC_LOAD * self.force_scale + self.N * self.gamma * self.u + self.N * float(max(self.mg))
+
+    @property
+    def wall_stiffness(self) -> float:
+        """-dN/dy of the LJ wall (SM Eq. 8) at the depth where it holds wall_load: its largest
+        stiffness in any state the scene can reach (0 without the substrate)."""
+        if not self.terms.substrate:
+            return 0.0
+        from .forces.substrate import lj_slope, wall_depth
+        return lj_slope(wall_depth(self.wall_load, self.eps_LJ, self.sigma), self.eps_LJ, self.sigma)
 
     def initial_positions(self) -> np.ndarray:
         """[R, N, D] positions at t = 0: straight, or buckled at eps_start."""

@@ -20,11 +20,12 @@ from pathlib import Path
 
 import numpy as np
 
-from . import protocols
+from . import memory, protocols
 from .model import Model, from_scene
 from .observers import coiling
 from .observers.observables import ObservablesCSV, rows
 from .observers.vtk import VTKObserver
+from .errors import SimulationError
 from .simulation import Simulation
 
 
@@ -49,6 +50,7 @@ def build_simulation(scene, observers=()) -> Simulation:
     """Allocate the fields of a scene's simulation; nothing is compiled or stepped yet."""
     model = from_scene(scene)
     it = scene.integrator
+    memory.check(model, it.name)                  # before any field is allocated
     options = {"implicit": {"tol": it.tol, "dt_init": it.dt_init},
                "incremental": {"dt": it.dt, "drag": it.drag, "eps": it.eps, "passes": it.passes}}.get(it.name)
     return Simulation(model, build_protocol(scene, model), integrator=it.name, dt=it.dt,
@@ -118,7 +120,13 @@ def run_scene(scene, out_dir, progress: bool = False, extra_observers=(), overwr
     }
     _write_summary(out / "summary.json", summary)
     t0 = time.perf_counter()
-    snap = sim.run(progress=progress)
+    try:
+        snap = sim.run(progress=progress)
+    except SimulationError as e:                  # the guard stopped it: say why, keep the state
+        write_final(out / "final.csv", sim.state.x.to_numpy())
+        summary.update({"failure": e.record(), "steps": sim.state.steps, "t": sim.state.t})
+        _write_summary(out / "summary.json", summary)
+        raise
     write_final(out / "final.csv", snap.x)
     summary.update({
         "final": rows(snap, sim.model),

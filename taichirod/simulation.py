@@ -6,10 +6,9 @@ import time
 import numpy as np
 import taichi as ti
 
+from . import guard
 from .classify import classify
-from .errors import SimulationError
 from .forces import Probe
-from .forces.cell_list import check_overflow
 from .integrators import DEFAULT, make_integrator
 from .model import Model
 from .observers.base import Snapshot
@@ -78,7 +77,7 @@ class Simulation:
         so that wall_s times the stepping alone."""
         t0 = time.perf_counter()
         self.integrator.advance(0, self.dt, 0.0)
-        self._check_finite()
+        guard.check(self.model, self.state, self.state.t, self.integrator.remedy)
         self.snapshot("start", record=False)
         ti.sync()
         self.compile_s = time.perf_counter() - t0
@@ -90,6 +89,12 @@ class Simulation:
         for obs in self.observers:
             obs.begin(self)
         bar = Progress(self.n_steps * self.dt, enabled=progress)
+
+        def between(partial: float) -> None:
+            """After each kernel launch (partial: the time advanced in the current window)."""
+            t = self.state.t + partial
+            guard.check(self.model, self.state, t, self.integrator.remedy)
+            bar.update(t, self.protocol.label(self.state))
         snap = None
         try:
             if self.frame_steps:
@@ -103,13 +108,12 @@ class Simulation:
                     if self.frame_steps:
                         k = min(k, self.frame_steps - done % self.frame_steps)
                     t0 = time.perf_counter()
-                    self.integrator.advance(k, self.dt, seg.clamp_v)
+                    self.integrator.advance(k, self.dt, seg.clamp_v, between)
                     ti.sync()
                     self.wall_s += time.perf_counter() - t0
                     n -= k
                     done += k
-                    self._check_finite()
-                    bar.update(self.state.t, self.protocol.label(self.state))
+                    between(0.0)
                     if self.frame_steps and done % self.frame_steps == 0:
                         self._emit(self.snapshot(seg.leg, record=False))
                 if seg.record:
@@ -130,15 +134,6 @@ class Simulation:
     def _pin(self, pinned: bool) -> None:
         mu = np.full(self.model.R, np.inf) if pinned else np.asarray(self.model.mu, dtype=float)
         self.state.mu.from_numpy(mu)
-
-    def _check_finite(self) -> None:
-        if not np.isfinite(self.state.x.to_numpy()).all():
-            raise SimulationError(
-                f"the run diverged at t = {self.state.t:.6g} (a NaN or inf position): "
-                f"integrator.dt = {self.dt:.3g} is too large for these stiffnesses")
-        lost = check_overflow(self.state)
-        if lost:
-            raise SimulationError(f"at t = {self.state.t:.6g}: {lost}")
 
 
 def curvature(x: np.ndarray, b0: float) -> np.ndarray:

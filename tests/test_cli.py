@@ -135,7 +135,7 @@ def test_info_prints_derived_numbers_without_running(tmp_path):
     text = p.stdout
     assert "L = 14," in text and "L/L_g = 0.5, L_g = 28 [2 b0]" in text
     assert "terms      stretch, bend, substrate, gravity" in text
-    assert "dt = 1e-07, stability bound 2.137e-07" in text
+    assert "dt = 1e-07, stability bound 2.033e-07" in text
     assert f"{round(14 * 0.1 * 3 / 1e-7)} steps, 4 records" in text
     assert "a VTK frame every 0.1" in text
 
@@ -145,9 +145,17 @@ def test_info_prints_derived_numbers_without_running(tmp_path):
      "pinned.toml: protocol.eps_max: must be in (0, 1), got 1.3"),
     (["run", "scenes/pinned.toml", "--set", "rod.colour=3"], "pinned.toml: rod.colour: unknown key"),
     (["run", "scenes/pinned.toml", "--set", "integrator.name=ab2", "--set", "integrator.dt=1e-5"],
-     "pinned.toml: integrator.dt: must be <= 2.14e-07, the stability bound of ab2 for these "
+     "pinned.toml: integrator.dt: must be <= 2.03e-07, the stability bound of ab2 for these "
      "stiffnesses, got 1e-05"),
     (["info", "scenes/pinned.toml", "--set", "rod.N=2"], "pinned.toml: rod.N: must be >= 3, got 2"),
+    (["info", "scenes/pinned.toml", "--set", "rod.N=1000000000"],     # memory.py, before allocating
+     "pinned.toml: rod.N: 1000000000 beads x 1 rod on implicit need ~"),
+    # the bound counts the LJ wall at the load it must hold: once these ran, the first through
+    # the substrate (y_end = -3699, labelled P, exit 0), the second bouncing off it (CS)
+    (["run", "scenes/slip_cs.toml", "--set", "gravity.L_over_Lg=100", "--set", "protocol.eps_max=0.05"],
+     "slip_cs.toml: integrator.dt: must be <= 3.93e-11, the stability bound of ab2"),
+    (["run", "scenes/slip_cs.toml", "--set", "rod.eps_LJ=1e6"],
+     "slip_cs.toml: integrator.dt: must be <= 8.39e-09, the stability bound of ab2"),
     (["run", "scenes/no_such.toml"], "no_such.toml: cannot read the scene file"),
     (["render", "scenes"], "taichirod: scenes: no series.pvd"),
 ])

@@ -18,11 +18,24 @@ def lj_force(y, eps, sig):
 lj_normal = ti.func(lj_force)
 
 
-@ti.func
-def lj_stiffness(y, eps, sig):
-    """-dN/dy = eps (156 sigma^12 / y^14 - 42 sigma^6 / y^8) > 0 near the wall."""
+def lj_slope(y, eps, sig):
+    """-dN/dy = eps (156 sigma^12 / y^14 - 42 sigma^6 / y^8) > 0 near the wall (and rising as
+    y falls below 1.37 sigma, so over all of y < y_c): plain, and as lj_stiffness for Taichi."""
     q6 = (sig / y) ** 6
     return eps * q6 * (156.0 * q6 - 42.0) / (y * y)
+
+
+lj_stiffness = ti.func(lj_slope)
+
+
+def wall_depth(load, eps, sig):
+    """The height y < y_c at which the wall holds a bead with the normal force N(y) = load
+    (N falls monotonically from +inf at y = 0 to 0 at y_c: bisection in log y)."""
+    lo, hi = 1e-6 * sig, 2.0 ** (1.0 / 6.0) * sig
+    for _ in range(80):
+        mid = (lo * hi) ** 0.5
+        lo, hi = (mid, hi) if lj_force(mid, eps, sig) > load else (lo, mid)
+    return hi
 
 
 @ti.func

@@ -8,13 +8,14 @@ from ..forces import Probe, build_forces
 
 
 PAPER_DT = 1e-7
-PAPER_RATE_MAX = 4.68e6   # Model.rate_max of the paper's N = 30 chain
 
 
 @ti.data_oriented
 class AdamsBashforth2:
     name = "ab2"
     stability = 1.0      # dt * rate_max must stay below this
+    remedy = "lower integrator.dt, or use the implicit integrator"   # when the guard stops a run
+    launch_work = 6_000_000  # steps x beads per kernel launch (~0.2 s): Ctrl-C is seen soon
 
     def __init__(self, model, state):
         self.model, self.state = model, state
@@ -31,7 +32,8 @@ class AdamsBashforth2:
 
     def default_dt(self) -> float:
         """The paper's dt = 1e-7, in the same ratio to the bound as for the paper's chain."""
-        return PAPER_DT * PAPER_RATE_MAX / self.model.rate_max
+        from ..model import paper_model
+        return PAPER_DT * paper_model(self_contact=False).rate_max / self.model.rate_max
 
     @ti.kernel
     def _advance(self, n: ti.i32, dt: ti.f64, clamp_v: ti.f64, euler_first: ti.i32):
@@ -56,13 +58,22 @@ class AdamsBashforth2:
         """Fill state.f, f_s and friction for the observers: the explicit rule at the current state."""
         self._probe.evaluate()
 
-    def advance(self, n_steps: int, dt: float, clamp_v: float) -> None:
+    def advance(self, n_steps: int, dt: float, clamp_v: float, between=None) -> None:
         """Take n_steps of size dt while the prescribed beads (i >= state.n_free) move
-        along y at clamp_v (negative: down)."""
+        along y at clamp_v (negative: down); between(time advanced so far) after each launch."""
         st = self.state
-        self._advance(n_steps, dt, clamp_v, 0 if st.history else 1)
+        per_launch = max(1, self.launch_work // (self.model.N * self.model.R))
+        left = n_steps
+        while True:                                    # Python between launches: Ctrl-C is seen
+            k = min(per_launch, left)
+            self._advance(k, dt, clamp_v, 0 if st.history else 1)
+            st.history = st.history or k > 0
+            left -= k
+            if left == 0:
+                break
+            if between is not None:
+                between((n_steps - left) * dt)
         if n_steps > 0:
-            st.history = True
             st.t += n_steps * dt
             st.steps += n_steps
             st.clamp_drop -= clamp_v * dt * n_steps

@@ -68,6 +68,8 @@ class Count(IntEnum):
 @ti.data_oriented
 class BackwardEuler:
     name = "implicit"
+    remedy = "tighten integrator.tol"   # when the guard stops a run (guard.py)
+    launch_work = 30_000    # step attempts x beads per kernel launch (~0.1 s): Ctrl-C is seen soon
 
     def __init__(self, model, state, tol: float = 1e-5, dt_init: float | None = None,
                  dt_cap: float | None = None, max_newton: int = 12):
@@ -94,6 +96,9 @@ class BackwardEuler:
         self.mode = ti.field(ti.i32, shape=(R, N))          # FREE / STICK / SLIP / THRESHOLD
         self.visited = ti.field(ti.i32, shape=(R, N))       # bit mask of the modes tried this step
         self.stalled = ti.field(ti.i32, shape=R)            # 1: the step size collapsed
+        self.elapsed = ti.field(ti.f64, shape=R)            # time advanced in the current window
+        self.cause = ti.field(ti.i32, shape=R)              # the Count of the last rejection
+        self.culprit = ti.field(ti.i32, shape=R)            # its worst bead (error), else -1
         self.negative = ti.field(ti.i32, shape=R)           # non-positive pivots of the last band LU
         self.longest = ti.field(ti.f64, shape=R)            # the longest step accepted
         self.cut = ti.field(ti.i32, shape=R)                # 1: the last attempt was rejected
@@ -111,6 +116,11 @@ class BackwardEuler:
 
     def dt_max(self) -> float:
         return math.inf                                     # no stability bound
+
+    @property
+    def step_floor(self) -> float:
+        """A step below this has collapsed: the run stops (1e-12 dt_cap) [2 b0 / u]."""
+        return 1e-12 * self.dt_cap
 
     def default_dt(self) -> float:
         return QUANTUM
@@ -492,20 +502,23 @@ class BackwardEuler:
         return ok, failed
 
     @ti.kernel
-    def _advance(self, duration: ti.f64, clamp_v: ti.f64):
+    def _advance(self, duration: ti.f64, clamp_v: ti.f64, attempts: ti.i32) -> ti.i32:
         x, v, n_free = ti.static(self.state.x, self.state.v, self.state.n_free)
         N, L, y_c = ti.static(self.model.N, self.model.L, self.model.y_c)
         tol, cap = self.tol * L, self.dt_cap
+        unfinished = 0
         for r in range(x.shape[0]):
-            t = 0.0
-            while t < duration * (1.0 - 1e-12):
+            t = self.elapsed[r]
+            tried = 0
+            while t < duration * (1.0 - 1e-12) and tried < attempts:
+                tried += 1
                 dt = ti.min(self.h[r], duration - t)
                 self._start_step(r, dt, clamp_v)
                 ok, failed = self._try_step(r, dt)
                 err, worst = 0.0, 0
                 if ok != Step.FAILED:
                     err, worst = self._error(r, dt)
-                if dt < 1e-12 * cap:                       # the step size collapsed
+                if dt < self.step_floor:                   # the step size collapsed
                     self.stalled[r] = 1
                     t = duration
                 elif ok != Step.FAILED and err <= tol:
@@ -538,22 +551,37 @@ class BackwardEuler:
                         if worst >= n_free[r] - 3:
                             self.counts[r, Count.ERROR_AT_FEED] += 1
                     self.counts[r, failed] += 1
+                    self.cause[r] = failed
+                    self.culprit[r] = worst if failed == Count.REJECTED_ERROR else -1
                     self.cut[r] = 1
                     for i in range(N):
                         x[r, i] = self.xn[r, i]
                     self._leave_threshold(r)
                     self.h[r] = dt * shrink
+            self.elapsed[r] = t
+            if t < duration * (1.0 - 1e-12):
+                unfinished += 1
+        return unfinished
 
-    def advance(self, n_steps: int, dt: float, clamp_v: float) -> None:
-        """Advance the simulated time n_steps * dt (dt: the loop's time quantum) adaptively."""
+    def advance(self, n_steps: int, dt: float, clamp_v: float, between=None) -> None:
+        """Advance the simulated time n_steps * dt (dt: the loop's time quantum) adaptively;
+        between(time advanced so far, the slowest rod's) after each launch."""
         st = self.state
         before = int(self.counts.to_numpy()[:, Count.ACCEPTED].max())
-        self._advance(n_steps * dt, clamp_v)
+        self.elapsed.fill(0.0)
+        attempts = max(1, self.launch_work // (self.model.N * self.model.R))
+        while self._advance(n_steps * dt, clamp_v, attempts) > 0:   # Python between launches:
+            if between is not None:                                   # Ctrl-C is seen
+                between(float(self.elapsed.to_numpy().min()))
         stalled = self.stalled.to_numpy().nonzero()[0]
         if len(stalled):
             r = int(stalled[0])
-            raise SimulationError(f"the implicit integrator stalled near t = {st.t:.6g} on rod {r} "
-                                  f"(mu = {self.model.mu[r]:g}): its step size collapsed")
+            bead = int(self.culprit.to_numpy()[r])
+            cause = Count(int(self.cause.to_numpy()[r])).name.lower()
+            raise SimulationError(f"the {self.name} step collapsed below its floor "
+                                  f"({self.step_floor:.3g}), its last rejection: {cause}",
+                                  st.t + float(self.elapsed.to_numpy()[r]), r,
+                                  bead if bead >= 0 else None, self.remedy)
         if n_steps > 0:
             st.history = True
             st.t += n_steps * dt

@@ -40,6 +40,7 @@ ESCAPE = 1e-2        # the largest move off a saddle, down its unstable mode [b0
 @ti.data_oriented
 class IncrementalMinimisation(BackwardEuler):
     name = "incremental"
+    remedy = "shorten integrator.dt"
 
     def __init__(self, model, state, dt: float | None = None, drag: float = 1.0, eps: float = 1e-6,
                  passes: int = 1):
@@ -71,6 +72,11 @@ class IncrementalMinimisation(BackwardEuler):
 
     def default_dt(self) -> float:
         return self.increment
+
+    @property
+    def step_floor(self) -> float:
+        """A step halved below this has collapsed: the run stops (1e-9 of the increment)."""
+        return 1e-9 * self.increment
 
     # ------------------------------------------------------------------ kernels
     @ti.func
@@ -320,12 +326,15 @@ class IncrementalMinimisation(BackwardEuler):
             self.state.friction[r, i] = m
 
     @ti.kernel
-    def _advance(self, duration: ti.f64, clamp_v: ti.f64):
+    def _advance(self, duration: ti.f64, clamp_v: ti.f64, attempts: ti.i32) -> ti.i32:
         x, v, n_free = ti.static(self.state.x, self.state.v, self.state.n_free)
         N, sig = ti.static(self.model.N, self.model.sigma)
+        unfinished = 0
         for r in range(x.shape[0]):
-            t = 0.0
-            while t < duration * (1.0 - 1e-12):
+            t = self.elapsed[r]
+            tried = 0
+            while t < duration * (1.0 - 1e-12) and tried < attempts:
+                tried += 1
                 dt = ti.min(self.h[r], duration - t)
                 self._start_step(r, dt, clamp_v)
                 for i in range(N):
@@ -356,9 +365,15 @@ class IncrementalMinimisation(BackwardEuler):
                     self.counts[r, Count.ACCEPTED] += 1
                 else:
                     self.counts[r, Count.REJECTED_NEWTON] += 1
+                    self.cause[r] = Count.REJECTED_NEWTON
+                    self.culprit[r] = -1
                     for i in range(N):
                         x[r, i] = self.xn[r, i]
                     self.h[r] = 0.5 * dt
-                    if self.h[r] < 1e-9 * self.increment:   # the step size collapsed
+                    if self.h[r] < self.step_floor:         # the step size collapsed
                         self.stalled[r] = 1
                         t = duration
+            self.elapsed[r] = t
+            if t < duration * (1.0 - 1e-12):
+                unfinished += 1
+        return unfinished

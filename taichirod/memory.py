@@ -1,0 +1,47 @@
+"""The memory a simulation will take, estimated before its fields are allocated, so that a chain
+that would not fit is refused in one line instead of swapping for minutes.
+
+BYTES_PER_BEAD was measured here (Taichi 1.7, CPU, float64): the growth of the resident memory
+from N = 2e3 to 2e5 beads, after compiling. The implicit solvers' contact Jacobian (the
+self-contact pairs' Woodbury terms) dominates where self-contact is on; the incremental solver
+shares the implicit one's fields (within 1%). The estimate adds MARGIN and the fixed cost of the
+compiled kernels; observables and VTK frames are streamed to disk, not held.
+"""
+from __future__ import annotations
+
+import os
+
+BYTES_PER_BEAD = {                  # (integrator, dim, self-contact) -> bytes per bead
+    ("ab2", 2, False): 140, ("ab2", 2, True): 300, ("ab2", 3, False): 210, ("ab2", 3, True): 360,
+    ("implicit", 2, False): 410, ("implicit", 2, True): 10_200,
+    ("implicit", 3, False): 750, ("implicit", 3, True): 15_400,
+}
+MARGIN = 1.25
+FIXED = 150e6                       # the runtime and the compiled kernels [bytes]
+
+
+def estimate(model, integrator: str) -> float:
+    """Bytes that a Simulation of ``model`` on ``integrator`` will hold."""
+    family = "ab2" if integrator == "ab2" else "implicit"
+    per_bead = BYTES_PER_BEAD[(family, model.dim, model.terms.self_contact)]
+    return FIXED + MARGIN * per_bead * model.N * model.R
+
+
+def available() -> float:
+    """Bytes this machine can still give (MemAvailable; the physical memory where unknown)."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return 1024.0 * int(line.split()[1])
+    except OSError:
+        pass
+    return float(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+
+
+def check(model, integrator: str) -> None:
+    """Refuse, in one line naming rod.N, a simulation that would not fit in memory."""
+    need, have = estimate(model, integrator), available()
+    if need > have:
+        raise ValueError(f"rod.N: {model.N} beads x {model.R} rod{'s' * (model.R > 1)} on {integrator} "
+                         f"need ~{need / 1e9:.3g} GB, more than the {have / 1e9:.3g} GB available")

@@ -1,0 +1,107 @@
+"""The loop's guard and the stability bound of every term: a run that leaves its model stops
+with exit status 3 and one line (the time, the rod, the bead, the cause, a remedy), and an
+explicit step that the LJ wall would not survive is refused before the run."""
+import csv
+import json
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from taichirod import guard
+from taichirod.errors import SimulationError
+from taichirod.forces.substrate import lj_force, wall_depth
+from taichirod.integrators import make_integrator
+from taichirod.model import paper_model
+from taichirod.state import State
+
+
+def taichirod(*args, timeout=300):
+    return subprocess.run([sys.executable, "-m", "taichirod.cli", *args],
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def test_wall_depth_holds_the_load():
+    # N(y) = eps sigma^12 / y^13 (12 - 6 y^6 / sigma^6) = load at the returned depth (SM Eq. 8)
+    for load in (1e-3, 1.0, 1e3, 1e8):
+        y = wall_depth(load, 1.0 / 12.0, 0.25)
+        assert lj_force(y, 1.0 / 12.0, 0.25) == pytest.approx(load, rel=1e-9)
+
+
+@pytest.mark.parametrize("name", ["ab2", "implicit"])
+def test_a_heavy_strip_never_passes_below_the_wall(name):
+    # L / L_g = 20: the N = 30 strip weighs 26 times its elastic load; standing on its tip it
+    # presses the wall with at most its weight (+ the elastic load + drag), so no bead may sink
+    # below the depth at which the wall holds that load, wall_depth(model.wall_load).
+    model = paper_model(L_over_Lg=(20.0,), self_contact=False, mu=(0.2,))
+    state = State(model)
+    integrator = make_integrator(name, model, state)
+    dt = 0.9 * integrator.dt_max() if name == "ab2" else 1e-5
+    lowest = np.inf
+    for _ in range(20):
+        integrator.advance(int(round(1e-3 / dt)), dt, -1.0)
+        lowest = min(lowest, state.x.to_numpy()[0, :, 1].min())
+    floor = wall_depth(model.wall_load, model.eps_LJ, model.sigma)
+    assert floor < lowest < model.y_c                 # pressed into the wall, not through it
+    assert state.x.to_numpy()[0, 0, 1] < model.y_c     # the tip still touches
+
+
+def test_guard_names_the_bead_and_the_cause():
+    model = paper_model(self_contact=False)
+    state = State(model)
+    x = state.x.to_numpy()
+    bad = x.copy()
+    bad[0, 7, 1] = 0.1 * model.sigma                  # through the wall (and a torn bond)
+    state.x.from_numpy(bad)
+    with pytest.raises(SimulationError, match=r"at t = 0, rod 0, bead 7: the bead went through "
+                       r"the substrate's wall .*rod.eps_LJ"):
+        guard.check(model, state, 0.0, "lower integrator.dt")
+    bad = x.copy()
+    bad[0, 12] += [3.0 * model.b0, 0.0]               # bonds 11-12 and 12-13 torn
+    state.x.from_numpy(bad)
+    with pytest.raises(SimulationError, match=r"bead 11: the bond to the next bead has a strain"):
+        guard.check(model, state, 0.0, "lower integrator.dt")
+    bad = x.copy()
+    bad[0, 3, 0] = np.nan
+    state.x.from_numpy(bad)
+    with pytest.raises(SimulationError, match=r"bead 3: a position is not finite"):
+        guard.check(model, state, 0.0, "lower integrator.dt")
+    state.x.from_numpy(x)
+    guard.check(model, state, 0.0, "lower integrator.dt")        # the straight strip passes
+
+
+def test_a_run_that_leaves_its_model_exits_3_and_says_why(tmp_path):
+    # Once `run pinned.toml --set gravity.L_over_Lg=100` spent > 15 minutes inside one kernel
+    # launch, deaf to Ctrl-C. Its weight crushes the chain: the guard stops it in seconds.
+    out = tmp_path / "crushed"
+    p = taichirod("run", "scenes/pinned.toml", "--set", "gravity.L_over_Lg=100", "--out", str(out),
+                  "--quiet", timeout=120)
+    assert p.returncode == 3, p.stderr
+    err = p.stderr.strip().splitlines()[-1]
+    assert "Traceback" not in p.stderr
+    assert err.startswith("taichirod: at t = ") and ", rod 0, bead " in err and "strain" in err
+    failure = json.loads((out / "summary.json").read_text())["failure"]
+    assert failure["rod"] == 0 and failure["message"] in err and "rod.k_st" in failure["remedy"]
+    assert len(np.genfromtxt(out / "final.csv", delimiter=",", names=True)) == 30
+    assert next(csv.reader(open(out / "observables.csv")))[0] == "rod"    # readable, header only
+
+
+def test_ctrl_c_stops_a_long_implicit_window_within_a_second(tmp_path):
+    # The implicit push of N = 400 beads advances 2 time units per window (seconds of stepping);
+    # every kernel launch is bounded (~0.1 s of work), so SIGINT is seen between two of them.
+    out = tmp_path / "push"
+    proc = subprocess.Popen([sys.executable, "-m", "taichirod.cli", "run", "scenes/pinned.toml",
+                             "--out", str(out), "--set", "rod.N=400", "--set", "output.vtk=false"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 240
+    while not (out / "observables.csv").exists() and time.monotonic() < deadline:
+        time.sleep(0.05)                                     # compiled, stepping has begun
+    time.sleep(1.0)
+    sent = time.monotonic()
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert time.monotonic() - sent < 1.5, err
+    assert proc.returncode == 130 and "interrupted" in err
