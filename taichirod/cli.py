@@ -60,7 +60,7 @@ examples:
 
 
 def _scene_name(args) -> str:
-    return Path(args.scene).name
+    return Path(args.scene).name if getattr(args, "scene", None) else "taichirod"
 
 
 def _size(text: str) -> list[int]:
@@ -173,12 +173,30 @@ def _summary_line(out, s: dict) -> str:
 
 
 def cmd_run(args) -> int:
-    from .runner import run_scene
-    scene = load_scene(args.scene, args.set or [])
-    out = args.out or scene.output.dir
-    if out is None:
-        raise SceneError(f"{_scene_name(args)}: output.dir: give --out DIR or output.dir")
-    s = run_scene(scene, out, progress=scene.output.progress and not args.quiet, overwrite=args.overwrite)
+    from .runner import resume_run, run_scene
+    from .simulation import Interrupted
+    if (args.scene is None) == (args.resume is None):
+        raise ValueError("give a scene file, or --resume DIR (not both)")
+    if args.resume is not None:
+        if args.set or args.out or args.checkpoint_every or args.overwrite:
+            raise ValueError("--resume: goes on with the run's own scene and folder; "
+                             "no --set, --out, --checkpoint-every or --overwrite")
+        out = args.resume
+    else:
+        scene = load_scene(args.scene, args.set or [])
+        out = args.out or scene.output.dir
+        if out is None:
+            raise SceneError(f"{_scene_name(args)}: output.dir: give --out DIR or output.dir")
+    try:
+        if args.resume is not None:
+            s = resume_run(out, progress=not args.quiet)
+        else:
+            s = run_scene(scene, out, progress=scene.output.progress and not args.quiet,
+                          overwrite=args.overwrite, checkpoint_every=args.checkpoint_every)
+    except Interrupted as e:
+        print(f"taichirod: interrupted at t = {e.t:.6g}; the files written so far are kept and a "
+              f"checkpoint is in {out}: go on with taichirod run --resume {out}", file=sys.stderr)
+        return 130
     print(_summary_line(out, s))
     return 0
 
@@ -279,13 +297,18 @@ def parser() -> argparse.ArgumentParser:
                      "or --set 'sweep.mu=[0.2, 0.6]' (repeatable)")
 
     run = sub.add_parser("run", help="run a scene file", description=RUN_HELP, formatter_class=fmt)
-    run.add_argument("scene", help="the scene file (TOML)")
+    run.add_argument("scene", nargs="?", help="the scene file (TOML)")
     run.add_argument("--out", metavar="DIR", help="output folder, created if missing "
                      "(default: the scene's output.dir)")
     run.add_argument("--set", **sets)
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.add_argument("--overwrite", action="store_true", help="replace the run already in the "
                      "output folder (without it such a folder is refused, so two runs never mix)")
+    run.add_argument("--checkpoint-every", dest="checkpoint_every", type=_positive, metavar="T",
+                     help="write DIR/checkpoint.npz after each T of simulated time [2 b0 / u] (at "
+                     "the end of the window of steps that passes it); SIGINT and SIGTERM write one too")
+    run.add_argument("--resume", metavar="DIR", help="go on with the run in DIR from its last "
+                     "checkpoint, bit for bit as if it had not stopped (no scene, no --set)")
     run.set_defaults(func=cmd_run)
 
     info = sub.add_parser("info", help="print the derived numbers of a scene, without running it",
@@ -369,8 +392,7 @@ def main(argv=None) -> int:
     except SceneError as e:
         print(e, file=sys.stderr)
     except ValueError as e:                       # from building the run: names a scene key
-        print(f"{_scene_name(args)}: {e}" if hasattr(args, "scene") else f"taichirod: {e}",
-              file=sys.stderr)
+        print(f"{_scene_name(args)}: {e}", file=sys.stderr)
     except KeyError as e:                         # render: a point field the series lacks
         print(f"taichirod: {e.args[0]}", file=sys.stderr)
     except SimulationError as e:                  # the run went wrong: its files say so too

@@ -6,6 +6,7 @@ DIR/summary.json     the scene, the model, the integrator; once the run ends als
                      rows, the step count, the integrator's stats and the timings (written
                      first when the run starts, so that a killed run still says how to render
                      its frames)
+DIR/checkpoint.npz   the last checkpoint (run --checkpoint-every T, SIGINT, SIGTERM; checkpoint.py)
 DIR/series.pvd       the VTK series of frames DIR/frames/frame_000000.vtu (observers/vtk.py);
                      a batch writes DIR/series_rod000.pvd + DIR/frames/rod000/, ... per rod
 """
@@ -20,7 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import memory, protocols
+from . import checkpoint, memory, protocols
+from .files import replace_text
 from .model import Model, from_scene
 from .observers import coiling
 from .observers.observables import ObservablesCSV, rows
@@ -82,10 +84,11 @@ def versions() -> dict:
 
 
 def _write_summary(path: Path, summary: dict) -> None:
-    path.write_text(json.dumps(summary, indent=2, default=float))
+    replace_text(path, json.dumps(summary, indent=2, default=float))
 
 
-RUN_FILES = ("summary.json", "observables.csv", "final.csv", "series.pvd", "series_rod*.pvd", "frames")
+RUN_FILES = ("summary.json", "observables.csv", "final.csv", "series.pvd", "series_rod*.pvd", "frames",
+             checkpoint.NAME)
 """What a run writes into its folder (the module docstring): a folder holding any of it holds a run."""
 
 
@@ -101,27 +104,59 @@ def prepare_output(out: Path, overwrite: bool) -> None:
     out.mkdir(parents=True, exist_ok=True)
 
 
-def run_scene(scene, out_dir, progress: bool = False, extra_observers=(), overwrite: bool = False) -> dict:
+def _observers(sim, scene, out: Path, extra_observers=()) -> list:
+    extra = [(coiling.COLUMNS, coiling.coiling_rows)] if is_coiling(sim) else []
+    observers = [ObservablesCSV(out / "observables.csv", extra=extra), *extra_observers]
+    if scene.output.vtk:
+        observers.append(VTKObserver(out, scene.output.fields))
+    return observers
+
+
+def run_scene(scene, out_dir, progress: bool = False, extra_observers=(), overwrite: bool = False,
+              checkpoint_every: float | None = None) -> dict:
     """Run a validated scene, writing its files into out_dir (refused if it holds another run,
-    unless overwrite: prepare_output); returns the summary."""
+    unless overwrite: prepare_output); returns the summary. checkpoint_every: simulated time
+    between checkpoints (DIR/checkpoint.npz; one is also written on SIGINT / SIGTERM)."""
     out = Path(out_dir)
     prepare_output(out, overwrite)
     sim = build_simulation(scene)
-    extra = [(coiling.COLUMNS, coiling.coiling_rows)] if is_coiling(sim) else []
-    sim.observers = [ObservablesCSV(out / "observables.csv", extra=extra), *extra_observers]
-    if scene.output.vtk:
-        sim.observers.append(VTKObserver(out, scene.output.fields))
+    sim.observers = _observers(sim, scene, out, extra_observers)
     summary = {
         "versions": versions(),
         "scene": scene.model_dump(mode="json"),
         "model": describe(sim.model),
         "integrator": {"name": sim.integrator.name, "dt": sim.dt,
                        "dt_max": sim.integrator.dt_max() if math.isfinite(sim.integrator.dt_max()) else None},
+        "checkpoint_every": checkpoint_every,
     }
+    return _execute(sim, out, summary, progress)
+
+
+def resume_run(out_dir, progress: bool = False) -> dict:
+    """Go on with the run in out_dir from its last checkpoint, bit for bit as if it had not
+    stopped: observables.csv and the VTK series are cut back to the checkpoint and appended."""
+    from .scene.loader import validate
+    out = Path(out_dir)
+    path = out / "summary.json"
+    if not path.exists():
+        raise ValueError(f"--resume: {out} holds no run (no summary.json)")
+    summary = json.loads(path.read_text())
+    saved = checkpoint.load(out)
+    scene = validate(summary["scene"], str(path))
+    sim = build_simulation(scene)
+    sim.observers = _observers(sim, scene, out)
+    for key in ("failure", "final", "label"):
+        summary.pop(key, None)
+    summary["resumed_at"] = summary.get("resumed_at", []) + [saved.clock["t"]]
+    return _execute(sim, out, summary, progress, saved)
+
+
+def _execute(sim, out: Path, summary: dict, progress: bool, resume=None) -> dict:
     _write_summary(out / "summary.json", summary)
     t0 = time.perf_counter()
     try:
-        snap = sim.run(progress=progress)
+        snap = sim.run(progress=progress, checkpoints=out, checkpoint_every=summary["checkpoint_every"],
+                       resume=resume)
     except SimulationError as e:                  # the guard stopped it: say why, keep the state
         write_final(out / "final.csv", sim.state.x.to_numpy())
         summary.update({"failure": e.record(), "steps": sim.state.steps, "t": sim.state.t})

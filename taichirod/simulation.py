@@ -1,12 +1,16 @@
 """The one loop: forces -> integrate -> constrain (the clamp, the feed) -> observers."""
 from __future__ import annotations
 
+import math
+import signal
+import threading
 import time
+from pathlib import Path
 
 import numpy as np
 import taichi as ti
 
-from . import guard
+from . import checkpoint, guard
 from .classify import classify
 from .forces import Probe
 from .integrators import DEFAULT, make_integrator
@@ -82,43 +86,78 @@ class Simulation:
         ti.sync()
         self.compile_s = time.perf_counter() - t0
 
-    def run(self, progress: bool = False) -> Snapshot:
+    def run(self, progress: bool = False, checkpoints: Path | None = None,
+            checkpoint_every: float | None = None, resume: checkpoint.Saved | None = None) -> Snapshot:
         """Run every segment; observers see each recorded instant. Returns the last snapshot.
-        The progress bar shows t and the protocol's label."""
-        self._compile()
-        for obs in self.observers:
-            obs.begin(self)
-        bar = Progress(self.n_steps * self.dt, enabled=progress)
+        The progress bar shows t and the protocol's label.
 
-        def between(partial: float) -> None:
-            """After each kernel launch (partial: the time advanced in the current window)."""
+        checkpoints: the folder of checkpoint.npz, written at the end of the first window after
+        each checkpoint_every of simulated time, and on SIGINT / SIGTERM (then the run stops with
+        Interrupted); resume: a loaded checkpoint of this scene to go on from, bit for bit."""
+        self._compile()
+        pos = checkpoint.Position()
+        if resume is not None:
+            checkpoint.restore(self, resume)
+            pos = resume.position
+            self.wall_s = resume.wall_s
+            for obs in self.observers:
+                obs.resume(self, resume.observers.get(type(obs).__name__, {}))
+        else:
+            for obs in self.observers:
+                obs.begin(self)
+        bar = Progress(self.n_steps * self.dt, enabled=progress)
+        every = checkpoint_every if checkpoints is not None else None
+        next_save = (math.floor(self.state.t / every) + 1) * every if every else math.inf
+        stop = _StopRequest(checkpoints is not None)
+
+        def save(at: checkpoint.Position) -> None:
+            observers = {type(obs).__name__: obs.checkpoint() for obs in self.observers}
+            checkpoint.save(checkpoints, self, at, observers)
+
+        def between(partial: float, token: int | None = None) -> None:
+            """After each kernel launch (partial: the time advanced in the current window,
+            token: the integrator's place in it, for a checkpoint)."""
             t = self.state.t + partial
             guard.check(self.model, self.state, t, self.integrator.remedy)
             bar.update(t, self.protocol.label(self.state))
+            if stop.requested and token is not None:
+                save(checkpoint.Position(si, n, done, k, token))
+                raise Interrupted(t)
+
         snap = None
         try:
-            if self.frame_steps:
-                self._emit(self.snapshot("start", record=False))
-            done = 0                                  # time quanta dt advanced so far
-            for seg in self.segments:
-                n = int(round(seg.duration / self.dt))
-                self._pin(seg.pinned)
-                while n > 0:
-                    k = min(n, self.chunk)
-                    if self.frame_steps:
-                        k = min(k, self.frame_steps - done % self.frame_steps)
-                    t0 = time.perf_counter()
-                    self.integrator.advance(k, self.dt, seg.clamp_v, between)
-                    ti.sync()
-                    self.wall_s += time.perf_counter() - t0
-                    n -= k
-                    done += k
-                    between(0.0)
-                    if self.frame_steps and done % self.frame_steps == 0:
-                        self._emit(self.snapshot(seg.leg, record=False))
-                if seg.record:
-                    snap = self.snapshot(seg.leg)
-                    self._emit(snap)
+            with stop:
+                if self.frame_steps and resume is None:
+                    self._emit(self.snapshot("start", record=False))
+                done = pos.done                       # time quanta dt advanced so far
+                for si, seg in enumerate(self.segments):
+                    if si < pos.seg:
+                        continue
+                    n = pos.left if si == pos.seg and pos.left is not None else int(round(seg.duration / self.dt))
+                    self._pin(seg.pinned)
+                    while n > 0:
+                        k, token = min(n, self.chunk), None
+                        if self.frame_steps:
+                            k = min(k, self.frame_steps - done % self.frame_steps)
+                        if pos.window is not None:    # resumed inside this window
+                            k, token, pos.window = pos.window, pos.token, None
+                        t0 = time.perf_counter()
+                        self.integrator.advance(k, self.dt, seg.clamp_v, between, resume=token)
+                        ti.sync()
+                        self.wall_s += time.perf_counter() - t0
+                        n -= k
+                        done += k
+                        between(0.0)
+                        if self.frame_steps and done % self.frame_steps == 0:
+                            self._emit(self.snapshot(seg.leg, record=False))
+                        if self.state.t >= next_save or stop.requested:
+                            save(checkpoint.Position(si, n, done))
+                            next_save = (math.floor(self.state.t / every) + 1) * every if every else math.inf
+                            if stop.requested:
+                                raise Interrupted(self.state.t)
+                    if seg.record:
+                        snap = self.snapshot(seg.leg)
+                        self._emit(snap)
             if snap is None:
                 snap = self.snapshot("wait")
         finally:
@@ -134,6 +173,41 @@ class Simulation:
     def _pin(self, pinned: bool) -> None:
         mu = np.full(self.model.R, np.inf) if pinned else np.asarray(self.model.mu, dtype=float)
         self.state.mu.from_numpy(mu)
+
+
+class Interrupted(KeyboardInterrupt):
+    """SIGINT or SIGTERM stopped the run after writing a checkpoint (at simulated time t)."""
+
+    def __init__(self, t: float):
+        super().__init__(t)
+        self.t = t
+
+
+class _StopRequest:
+    """While active (a with block in the main thread, and checkpoints on), SIGINT and SIGTERM
+    only set ``requested``: the loop writes a checkpoint after the kernel launch in flight
+    (~0.1 s) and stops. A second signal interrupts at once."""
+
+    def __init__(self, active: bool):
+        self.active = active and threading.current_thread() is threading.main_thread()
+        self.requested = False
+        self._old = {}
+
+    def _handle(self, signum, frame):
+        if self.requested:
+            raise KeyboardInterrupt
+        self.requested = True
+
+    def __enter__(self):
+        if self.active:
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self._old[sig] = signal.signal(sig, self._handle)
+        return self
+
+    def __exit__(self, *exc):
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+        return False
 
 
 def curvature(x: np.ndarray, b0: float) -> np.ndarray:

@@ -135,7 +135,7 @@ def test_info_prints_derived_numbers_without_running(tmp_path):
     text = p.stdout
     assert "L = 14," in text and "L/L_g = 0.5, L_g = 28 [2 b0]" in text
     assert "terms      stretch, bend, substrate, gravity" in text
-    assert "dt = 1e-07, stability bound 2.033e-07" in text
+    assert "dt = 1e-07, stability bound 2.032e-07" in text   # the wall holds the weight too
     assert f"{round(14 * 0.1 * 3 / 1e-7)} steps, 4 records" in text
     assert "a VTK frame every 0.1" in text
 

@@ -58,12 +58,13 @@ class AdamsBashforth2:
         """Fill state.f, f_s and friction for the observers: the explicit rule at the current state."""
         self._probe.evaluate()
 
-    def advance(self, n_steps: int, dt: float, clamp_v: float, between=None) -> None:
+    def advance(self, n_steps: int, dt: float, clamp_v: float, between=None, resume: int | None = None) -> None:
         """Take n_steps of size dt while the prescribed beads (i >= state.n_free) move
-        along y at clamp_v (negative: down); between(time advanced so far) after each launch."""
+        along y at clamp_v (negative: down); between(time advanced so far, steps taken) after
+        each launch; resume: the steps of this window already taken (from a checkpoint)."""
         st = self.state
         per_launch = max(1, self.launch_work // (self.model.N * self.model.R))
-        left = n_steps
+        left = n_steps - (resume or 0)
         while True:                                    # Python between launches: Ctrl-C is seen
             k = min(per_launch, left)
             self._advance(k, dt, clamp_v, 0 if st.history else 1)
@@ -72,7 +73,7 @@ class AdamsBashforth2:
             if left == 0:
                 break
             if between is not None:
-                between((n_steps - left) * dt)
+                between((n_steps - left) * dt, n_steps - left)
         if n_steps > 0:
             st.t += n_steps * dt
             st.steps += n_steps

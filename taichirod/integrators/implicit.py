@@ -563,16 +563,21 @@ class BackwardEuler:
                 unfinished += 1
         return unfinished
 
-    def advance(self, n_steps: int, dt: float, clamp_v: float, between=None) -> None:
+    def advance(self, n_steps: int, dt: float, clamp_v: float, between=None, resume: int | None = None) -> None:
         """Advance the simulated time n_steps * dt (dt: the loop's time quantum) adaptively;
-        between(time advanced so far, the slowest rod's) after each launch."""
+        between(time advanced so far by the slowest rod, the accepted count at the window's
+        start) after each launch; resume: that count, to go on inside a window from a checkpoint
+        (its progress per rod is the field elapsed)."""
         st = self.state
-        before = int(self.counts.to_numpy()[:, Count.ACCEPTED].max())
-        self.elapsed.fill(0.0)
+        if resume is None:
+            before = int(self.counts.to_numpy()[:, Count.ACCEPTED].max())
+            self.elapsed.fill(0.0)
+        else:
+            before = resume
         attempts = max(1, self.launch_work // (self.model.N * self.model.R))
         while self._advance(n_steps * dt, clamp_v, attempts) > 0:   # Python between launches:
             if between is not None:                                   # Ctrl-C is seen
-                between(float(self.elapsed.to_numpy().min()))
+                between(float(self.elapsed.to_numpy().min()), before)
         stalled = self.stalled.to_numpy().nonzero()[0]
         if len(stalled):
             r = int(stalled[0])

@@ -1,4 +1,4 @@
-"""Observers: build / sample / close, one interface for every output.
+"""Observers: begin / sample / close (and checkpoint / resume), one interface for every output.
 
 The simulation hands each observer a :class:`Snapshot`, a plain-numpy copy of
 the state at a recorded instant, so that observers never touch Taichi fields.
@@ -55,3 +55,12 @@ class Observer:
 
     def close(self) -> None:
         pass
+
+    def checkpoint(self) -> dict:
+        """What this observer has written, for a checkpoint (JSON: numbers, strings, lists)."""
+        return {}
+
+    def resume(self, sim, saved: dict) -> None:
+        """Go on from a checkpoint: forget what was written after it (``saved``, from
+        checkpoint()), then append. By default: begin afresh."""
+        self.begin(sim)

@@ -62,6 +62,18 @@ class ObservablesCSV(Observer):
             self._writer.writerow({k: (f"{v:.10g}" if isinstance(v, float) else v) for k, v in row.items()})
         self._file.flush()
 
+    def checkpoint(self) -> dict:
+        return {"bytes": self._file.tell()}
+
+    def resume(self, sim, saved: dict) -> None:
+        """Cut the rows written after the checkpoint (a killed run may have gone on), append."""
+        self.model = sim.model
+        columns = COLUMNS + [c for more, _ in self.extra for c in more]
+        self._file = open(self.path, "r+", newline="")
+        self._file.truncate(saved["bytes"])
+        self._file.seek(saved["bytes"])
+        self._writer = csv.DictWriter(self._file, fieldnames=columns)
+
     def close(self) -> None:
         if self._file is not None:
             self._file.close()

@@ -121,6 +121,19 @@ class VTKObserver(Observer):
         self._last_t = None
         self._writers: list[SeriesWriter] | None = None
 
+    def checkpoint(self) -> dict:
+        return {"last_t": self._last_t,
+                "frames": [w.frames for w in self._writers] if self._writers is not None else None}
+
+    def resume(self, sim, saved: dict) -> None:
+        """The series as at the checkpoint: later frames are written again, under the same names."""
+        self._last_t = saved["last_t"]
+        if saved["frames"] is not None:
+            self._writers = self._make_writers(len(saved["frames"]))
+            for writer, frames in zip(self._writers, saved["frames"]):
+                writer.frames = [(float(t), f) for t, f in frames]
+                writer._write_pvd()
+
     def _make_writers(self, n_rods: int) -> list[SeriesWriter]:
         if n_rods == 1:
             return [SeriesWriter(self.out_dir)]
