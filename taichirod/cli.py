@@ -281,7 +281,10 @@ def cmd_render(args) -> int:
         suffix = pvd.stem.removeprefix("series")              # "" or "_rod003"
         frames = run_dir / "png" / suffix.lstrip("_") if args.frames else None
         written = render_series(pvd, out_png=_with_suffix(still, suffix),
-                                movie=_with_suffix(movie, suffix), frames_dir=frames, **settings)
+                                movie=_with_suffix(movie, suffix), frames_dir=frames,
+                                on_replace=lambda old: old and print(
+                                    f"taichirod: replacing {', '.join(old)} (now coloured by "
+                                    f"{settings['field']})", file=sys.stderr), **settings)
         shown = [p for p in written if p.parent != frames]
         n_png = len(written) - len(shown)
         print(f"{pvd}: " + ", ".join(map(str, shown)) + (f", {n_png} frames in {frames}" if frames else ""))

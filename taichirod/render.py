@@ -108,7 +108,7 @@ def _set_camera(plotter, cam: dict) -> None:
 
 def render_series(pvd_path, out_png=None, movie=None, frames_dir=None, field: str = "friction",
                   tube_radius: float | None = None, window_size=(960, 540), fps: float = 20,
-                  camera: dict | None = None, dim: int | None = None) -> list[Path]:
+                  camera: dict | None = None, dim: int | None = None, on_replace=None) -> list[Path]:
     """Render a VTK series; returns the written files (frame PNGs, still, movie).
 
     out_png: a still of the last frame. movie: ``.mp4`` or ``.gif``, one video frame
@@ -118,9 +118,15 @@ def render_series(pvd_path, out_png=None, movie=None, frames_dir=None, field: st
     bond length of the first frame. camera: overrides of the automatic framing,
     keys ``position``, ``focal_point``, ``view_up``, ``parallel_projection``,
     ``parallel_scale``. dim: 2 or 3 framing, default 2 when every z is 0.
-    Camera and colour range are fixed over all frames of the series.
+    Camera and colour range are fixed over all frames of the series. on_replace(outputs): told
+    once the outputs are checked, before anything is drawn, with the list of outputs already
+    there that will be replaced (empty: none).
     """
     _check_outputs(out_png, movie, frames_dir, camera)
+    if on_replace is not None:
+        n_png = len(list(Path(frames_dir).glob("frame_*.png"))) if frames_dir and Path(frames_dir).is_dir() else 0
+        on_replace([str(p) for p in (out_png, movie) if p is not None and Path(p).exists()]
+                   + ([f"{n_png} frames in {frames_dir}"] if n_png else []))
     series = read_series(pvd_path)
     if not series:
         raise ValueError(f"{pvd_path}: empty series")
@@ -173,6 +179,9 @@ def _check_outputs(out_png, movie, frames_dir, camera) -> None:
         raise ValueError("nothing to write: give out_png, movie or frames_dir")
     if movie is not None and Path(movie).suffix.lower() not in (".mp4", ".gif"):
         raise ValueError(f"movie must be .mp4 or .gif, got {movie}")
+    for path in (out_png, movie):
+        if path is not None and not Path(path).parent.is_dir():
+            raise ValueError(f"{path}: the folder {Path(path).parent} does not exist")
     if camera is not None and set(camera) - CAMERA_KEYS:
         raise ValueError(f"unknown camera keys {set(camera) - CAMERA_KEYS}; allowed {CAMERA_KEYS}")
 

@@ -89,6 +89,14 @@ def test_render_reads_the_scene_render_table(run_dir):
                   "--field", "curvature")
     assert p.returncode == 0, p.stderr
     assert Image.open(out / "big.png").size == (240, 160)
+    # rendering the frames again, coloured by another field, says what it replaces
+    p = taichirod("render", str(out), "--frames", "--field", "curvature")
+    assert p.returncode == 0, p.stderr
+    assert f"replacing {out / 'still.png'}, 5 frames in {out / 'png'} (now coloured by curvature)" in p.stderr
+    # a movie into a folder that does not exist: one line, no ffmpeg output
+    p = taichirod("render", str(out), "--movie", str(out / "missing" / "m.mp4"))
+    assert p.returncode == 2 and p.stderr.strip() == (
+        f"taichirod: {out / 'missing' / 'm.mp4'}: the folder {out / 'missing'} does not exist")
 
 
 def test_batch_zips_the_sweep_and_writes_a_series_per_rod(tmp_path):
