@@ -230,6 +230,13 @@ def test_study_coiling_writes_its_table_and_plot(tmp_path):
     assert p.returncode == 0, p.stderr
     assert len(list(csv.DictReader(open(out / "coiling.csv")))) == 2
     assert (out / "coiling.png").stat().st_size > 1000
+    # each feed has its own run folder, which render draws
+    point = out / "feeds" / "H_1.6"
+    assert len(list(csv.DictReader(open(point / "observables.csv")))) == 4
+    assert len(read_series(point / "series.pvd")) == 4
+    p = taichirod("render", str(point), "--size", "64x48")
+    assert p.returncode == 0, p.stderr
+    assert Image.open(point / "still.png").size == (64, 48)
     bad = taichirod("study", "coiling", "--out", str(out), "--heights", "-1")
     assert bad.returncode == 2 and "positive numbers" in bad.stderr
     bad = taichirod("study", "coiling", "--out", str(out), "--jobs", "0")

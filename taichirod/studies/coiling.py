@@ -14,6 +14,7 @@ import csv
 import io
 import json
 import multiprocessing
+import shutil
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -24,7 +25,9 @@ import numpy as np
 
 from ..files import replace_text
 from ..model import B0_PAPER, Model, paper_model
-from ..observers.coiling import STEADY_LOOPS, CoilingObserver
+from ..observers.coiling import COLUMNS as COILING_COLUMNS, STEADY_LOOPS, CoilingObserver, coiling_rows
+from ..observers.observables import ObservablesCSV
+from ..observers.vtk import VTKObserver
 from ..protocols import make_feed, make_protocol
 from ..simulation import Simulation
 
@@ -67,12 +70,24 @@ STEP = 0.025
 step and 2% of AB2's at 4 beads per L_g (benchmarks/bench_coiling.py, README "Coiling")."""
 
 
+def _point_observers(point_dir) -> list:
+    """A study point's own run folder (observables.csv with the coiling columns, the VTK
+    series), which ``taichirod render`` draws; made afresh, so a point cut short is redone."""
+    if point_dir is None:
+        return []
+    point = Path(point_dir)
+    shutil.rmtree(point, ignore_errors=True)
+    point.mkdir(parents=True)
+    return [ObservablesCSV(point / "observables.csv", extra=[(COILING_COLUMNS, coiling_rows)]),
+            VTKObserver(point)]
+
+
 def feed_run(H_over_Lg: float, fed: float = 20.0, samples: int = 100,
              integrator: str = "incremental", dt: float | None = None, step: float = STEP,
-             progress: bool = False, **model_options) -> dict:
+             progress: bool = False, point_dir=None, **model_options) -> dict:
     """One feed from H = H_over_Lg L_g to ``fed`` L_g: its steady coil (observers/coiling.py).
     dt: the time step of ab2 / the quantum of implicit (default theirs); step: u dt / b0 of
-    the incremental solver."""
+    the incremental solver; point_dir: a run folder for its records (_point_observers)."""
     model = coil_model(fed=fed, **model_options)
     L_g = float(model.L_g[0])
     coil = CoilingObserver()
@@ -81,7 +96,8 @@ def feed_run(H_over_Lg: float, fed: float = 20.0, samples: int = 100,
         dt = step * model.b0 / model.u
         options = {"dt": dt}
     sim = Simulation(model, make_feed(model, H_over_Lg * L_g, model.L, samples=samples),
-                     integrator=integrator, dt=dt, observers=[coil], integrator_options=options)
+                     integrator=integrator, dt=dt, observers=[coil, *_point_observers(point_dir)],
+                     integrator_options=options)
     t0 = time.perf_counter()
     sim.run(progress=progress)
     return _row(coil, 0, "feed", H_over_Lg, fed, L_g, sim, time.perf_counter() - t0)
@@ -90,16 +106,18 @@ def feed_run(H_over_Lg: float, fed: float = 20.0, samples: int = 100,
 def push_run(L_over_Lg, N: int = 100, eps_y: float = 0.15, mu: float = 0.2,
              d_eps: float = 0.025, wait_factor: float = 2.0, integrator: str = "incremental",
              dt: float | None = None, k_ex_ratio: float = K_EX_RATIO,
-             progress: bool = False) -> list[dict]:
+             progress: bool = False, point_dir=None) -> list[dict]:
     """The paper's 3D case: its strip of N beads (k_b, k_st the paper's) with gravity
-    L / L_g, pushed to eps_y in steps of d_eps; one batch, one result per L / L_g."""
+    L / L_g, pushed to eps_y in steps of d_eps; one batch, one result per L / L_g (point_dir:
+    their run folder, a series per rod)."""
     G = tuple(float(g) for g in np.atleast_1d(L_over_Lg))
     k_b = 9.0e4
     model = paper_model(N=N, dim=3, mu=[mu] * len(G), L_over_Lg=G, k_b=k_b,
                         k_ex=k_ex_ratio * k_b)
     coil = CoilingObserver()
     segments = make_protocol("push", model.L, model.u, eps_y, d_eps, wait_factor)
-    sim = Simulation(model, segments, integrator=integrator, dt=dt, observers=[coil])
+    sim = Simulation(model, segments, integrator=integrator, dt=dt,
+                     observers=[coil, *_point_observers(point_dir)])
     t0 = time.perf_counter()
     sim.run(progress=progress)
     wall = time.perf_counter() - t0
@@ -135,8 +153,13 @@ def coiling_study(out_dir, heights=(1.0, 2.0, 4.0), L_over_Lg=(), fed: float = 2
                          interpenetration of the run / sigma)
     out_dir/coiling.png  R / L_g against H / L_g and against L / L_g
 
+    out_dir/feeds/H_<H/L_g>/, out_dir/pushes/  each run's own folder: observables.csv (with
+                         the coiling columns) and the VTK series of its records, for
+                         ``taichirod render``
+
     coiling.csv is rewritten (atomically) as each feed ends, so an interrupted study keeps its
-    finished feeds, and a rerun with the same parameters (out/study.json) skips them.
+    finished feeds, and a rerun with the same parameters (out/study.json) skips them (a feed cut
+    short is run again, its folder afresh).
     Returns the rows. Either sweep may be empty. Runs take ~fed L_g / (u dt) steps each: use
     a small ``fed`` or a coarse beads_per_Lg for a quick look. jobs > 1 runs the feeds in that
     many processes at once (one core each; Taichi does not spread one run over cores); with
@@ -150,6 +173,9 @@ def coiling_study(out_dir, heights=(1.0, 2.0, 4.0), L_over_Lg=(), fed: float = 2
     run = partial(feed_run, fed=fed, samples=samples, integrator=integrator, dt=dt, step=step,
                   **model_options)
 
+    def point(h):
+        return out / "feeds" / f"H_{h:g}"
+
     def finished(row):                                   # each feed is on disk once it ends
         done[row["H_over_Lg"]] = row
         write_csv(out / "coiling.csv", [done[h] for h in heights if h in done])
@@ -157,7 +183,7 @@ def coiling_study(out_dir, heights=(1.0, 2.0, 4.0), L_over_Lg=(), fed: float = 2
     if jobs > 1 and len(todo) > 1:
         context = multiprocessing.get_context("spawn")   # a fresh Taichi runtime per process
         with ProcessPoolExecutor(min(jobs, len(todo)), mp_context=context) as pool:
-            futures = {pool.submit(run, h): h for h in todo}
+            futures = {pool.submit(run, h, point_dir=point(h)): h for h in todo}
             for k, f in enumerate(as_completed(futures), 1):
                 finished(f.result())
                 if progress:
@@ -165,10 +191,11 @@ def coiling_study(out_dir, heights=(1.0, 2.0, 4.0), L_over_Lg=(), fed: float = 2
                           file=sys.stderr, flush=True)
     else:
         for h in todo:
-            finished(run(h, progress=progress))
+            finished(run(h, progress=progress, point_dir=point(h)))
     rows = [done[h] for h in heights]
     if len(L_over_Lg):
-        rows += push_run(L_over_Lg, N=push_N, integrator=integrator, dt=dt, progress=progress)
+        rows += push_run(L_over_Lg, N=push_N, integrator=integrator, dt=dt, progress=progress,
+                         point_dir=out / "pushes")
     write_csv(out / "coiling.csv", rows)
     plot(rows, out / "coiling.png")
     return rows
