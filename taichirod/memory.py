@@ -1,5 +1,6 @@
-"""The memory a simulation will take, estimated before its fields are allocated, so that a chain
-that would not fit is refused in one line instead of swapping for minutes.
+"""The memory and the disk a simulation will take, estimated before its fields are allocated and
+before it writes, so that a chain or a number of frames that would not fit is refused in one
+line instead of swapping for minutes or filling the disk half way.
 
 BYTES_PER_BEAD was measured here (Taichi 1.7, CPU, float64): the growth of the resident memory
 from N = 2e3 to 2e5 beads, after compiling. The implicit solvers' contact Jacobian (the
@@ -10,6 +11,8 @@ compiled kernels; observables and VTK frames are streamed to disk, not held.
 from __future__ import annotations
 
 import os
+import shutil
+from pathlib import Path
 
 BYTES_PER_BEAD = {                  # (integrator, dim, self-contact) -> bytes per bead
     ("ab2", 2, False): 140, ("ab2", 2, True): 300, ("ab2", 3, False): 210, ("ab2", 3, True): 360,
@@ -18,6 +21,9 @@ BYTES_PER_BEAD = {                  # (integrator, dim, self-contact) -> bytes p
 }
 MARGIN = 1.25
 FIXED = 150e6                       # the runtime and the compiled kernels [bytes]
+FRAME_BYTES = (2000, 100)           # a VTK frame: fixed + per bead (all point fields, measured 4 kB
+                                    # at N = 30, 24 kB at N = 162) [bytes]
+ROW_BYTES = 300                     # a row of observables.csv (with the coiling columns) [bytes]
 
 
 def estimate(model, integrator: str) -> float:
@@ -45,3 +51,14 @@ def check(model, integrator: str) -> None:
     if need > have:
         raise ValueError(f"rod.N: {model.N} beads x {model.R} rod{'s' * (model.R > 1)} on {integrator} "
                          f"need ~{need / 1e9:.3g} GB, more than the {have / 1e9:.3g} GB available")
+
+
+def check_disk(out: Path, model, frames: int, records: int) -> None:
+    """Refuse, in one line naming output.every, a run whose files would not fit on out's disk."""
+    per_frame = FRAME_BYTES[0] + FRAME_BYTES[1] * model.N
+    need = model.R * (frames * per_frame + records * ROW_BYTES)
+    free = shutil.disk_usage(out).free
+    if need > free:
+        raise ValueError(f"output.every: {frames} VTK frames x {model.R} rod{'s' * (model.R > 1)} "
+                         f"of {model.N} beads need ~{need / 1e9:.3g} GB, more than the "
+                         f"{free / 1e9:.3g} GB free in {out}; write fewer frames, or output.vtk = false")

@@ -120,6 +120,9 @@ def run_scene(scene, out_dir, progress: bool = False, extra_observers=(), overwr
     out = Path(out_dir)
     prepare_output(out, overwrite)
     sim = build_simulation(scene)
+    records = sum(seg.record for seg in sim.segments)
+    frames = (sim.n_steps // sim.frame_steps if sim.frame_steps else 0) + records + 1 if scene.output.vtk else 0
+    memory.check_disk(out, sim.model, frames, records)
     sim.observers = _observers(sim, scene, out, extra_observers)
     summary = {
         "versions": versions(),

@@ -158,6 +158,8 @@ def test_info_prints_derived_numbers_without_running(tmp_path):
     (["info", "scenes/pinned.toml", "--set", "rod.N=2"], "pinned.toml: rod.N: must be >= 3, got 2"),
     (["info", "scenes/pinned.toml", "--set", "rod.N=1000000000"],     # memory.py, before allocating
      "pinned.toml: rod.N: 1000000000 beads x 1 rod on implicit need ~"),
+    (["run", "scenes/pinned.toml", "--set", "output.every=1e-5", "--set", "rod.N=3000"],  # ~14 TB
+     "pinned.toml: output.every: 44970005 VTK frames x 1 rod of 3000 beads need ~1.36e+04 GB"),
     # the bound counts the LJ wall at the load it must hold: once these ran, the first through
     # the substrate (y_end = -3699, labelled P, exit 0), the second bouncing off it (CS)
     (["run", "scenes/slip_cs.toml", "--set", "gravity.L_over_Lg=100", "--set", "protocol.eps_max=0.05"],
