@@ -45,7 +45,11 @@ def test_a_heavy_strip_never_passes_below_the_wall(name):
         integrator.advance(int(round(1e-3 / dt)), dt, -1.0)
         lowest = min(lowest, state.x.to_numpy()[0, :, 1].min())
     floor = wall_depth(model.wall_load, model.eps_LJ, model.sigma)
-    assert floor < lowest < model.y_c                 # pressed into the wall, not through it
+    weight = model.N * float(model.mg[0])
+    assert floor < lowest                             # pressed into the wall, not through it,
+    assert lowest < wall_depth(0.05 * weight, model.eps_LJ, model.sigma)   # and by its weight:
+    # at the old bound (stretch + bend only, dt = 1.9e-7) AB2 never let a bead below 1.07 sigma:
+    # the wall threw the tip back up every step, and the heavy strip floated on it
     assert state.x.to_numpy()[0, 0, 1] < model.y_c     # the tip still touches
 
 
