@@ -5,8 +5,10 @@ time, the rod, the bead (0 = the tip), the cause and a remedy:
 - a position that is not finite;
 - a bead below WALL_FLOOR sigma, through the substrate's LJ wall (SM Eq. 8: it would press
   with N > 1e8 eps_LJ / sigma there, a load no scene can have);
-- a bond strain |b_i / b0 - 1| beyond STRAIN_MAX: the chain has torn or collapsed, far outside
-  the paper's nearly inextensible strip (its strains are ~1e-4);
+- a bond strain |b_i / b0 - 1| beyond STRAIN_MAX: beads nearly on top of each other, or a bond
+  nearly doubled: the chain has collapsed or torn (the paper's strains are ~1e-4; a strip of
+  N = 100 standing on its tip at L / L_g = 20 squeezes its lowest bonds by ~50% under its weight,
+  EA L^2 / EI = 2.5 (L / b0)^2 being only ~3 times that weight, and is still the model);
 - more self-contact pairs than the cell list holds (cell_list.check_overflow).
 
 The implicit solvers report a collapse of their step below its floor themselves, as the same
@@ -18,7 +20,7 @@ from .errors import SimulationError
 from .forces.cell_list import check_overflow
 
 WALL_FLOOR = 0.25
-STRAIN_MAX = 0.5
+STRAIN_MAX = 0.9
 
 
 def _first(bad: np.ndarray) -> tuple[int, int]:
@@ -45,7 +47,7 @@ def check(model, state, t: float, remedy: str) -> None:
     if torn.any():
         r, i = _first(torn)
         raise SimulationError(f"the bond to the next bead has a strain of {strain[r, i]:.3g} "
-                              f"(beyond {STRAIN_MAX:g}: the chain tore or collapsed)", t, r, i,
+                              f"(beyond {STRAIN_MAX:g}: the chain collapsed or tore)", t, r, i,
                               f"{remedy}, or stiffen the bonds (rod.k_st)")
     lost = check_overflow(state)
     if lost:

@@ -94,11 +94,13 @@ def test_a_run_that_leaves_its_model_exits_3_and_says_why(tmp_path):
 
 
 def test_ctrl_c_stops_a_long_implicit_window_within_a_second(tmp_path):
-    # The implicit push of N = 400 beads advances 2 time units per window (seconds of stepping);
-    # every kernel launch is bounded (~0.1 s of work), so SIGINT is seen between two of them.
+    # The implicit push of N = 400 beads at tol 1e-8 advances 2 time units per window (~0.5 s of
+    # stepping each, 8 s in all); every kernel launch is bounded (~0.1 s of work), so SIGINT is
+    # seen between two of them; the run writes a checkpoint there and exits 130.
     out = tmp_path / "push"
     proc = subprocess.Popen([sys.executable, "-m", "taichirod.cli", "run", "scenes/pinned.toml",
-                             "--out", str(out), "--set", "rod.N=400", "--set", "output.vtk=false"],
+                             "--out", str(out), "--set", "rod.N=400", "--set", "integrator.tol=1e-8",
+                             "--set", "output.vtk=false"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 240
     while not (out / "observables.csv").exists() and time.monotonic() < deadline:
@@ -108,4 +110,5 @@ def test_ctrl_c_stops_a_long_implicit_window_within_a_second(tmp_path):
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert time.monotonic() - sent < 1.5, err
-    assert proc.returncode == 130 and "interrupted" in err
+    assert proc.returncode == 130 and "interrupted at t = " in err and "--resume" in err
+    assert (out / "checkpoint.npz").exists()
