@@ -126,6 +126,9 @@ FIGURES = {
 }
 """study NAME -> (help, module:function(out, quick, progress, **options) -> summary dict)."""
 
+PARALLEL_FIGURES = ("phase-diagram", "force-strain")
+"""The figures whose batch over mu is cut into tasks for the executor (--executor, --jobs)."""
+
 STUDY_HELP = """taichirod study NAME [--out DIR] [--quick]: regenerate a result of the paper, as
 CSV data and a PNG figure in DIR (REPRODUCTION.md: the paper's claims against taichirod), or run
 the coiling study.
@@ -140,6 +143,8 @@ def cmd_figure(args) -> int:
     from importlib import import_module
     module, function = FIGURES[args.study][1].split(":")
     options = {"protocol": args.protocol} if args.study == "phase-diagram" else {}
+    if args.study in PARALLEL_FIGURES:
+        options["parallel"] = _parallel(args)
     summary = getattr(import_module(module), function)(
         args.out, quick=args.quick, progress=not args.quiet and sys.stderr.isatty(), **options)
     print(f"{args.study}{' (quick)' if args.quick else ''}: "
@@ -152,7 +157,7 @@ def cmd_study(args) -> int:
     rows = coiling_study(args.out, heights=args.heights, L_over_Lg=args.L_over_Lg or (),
                          fed=args.fed, samples=args.samples, integrator=args.integrator,
                          step=args.step, Q=args.Q, diameter_over_Lg=args.diameter_over_Lg,
-                         progress=not args.quiet and sys.stderr.isatty(), jobs=args.jobs,
+                         progress=not args.quiet and sys.stderr.isatty(), parallel=_parallel(args),
                          beads_per_Lg=args.beads_per_Lg, mu=args.mu, k_ex_ratio=args.k_ex_ratio)
     for r in rows:
         print(f"{r['kind']}: H/L_g = {r['H_over_Lg']:.3g}, L/L_g = {r['L_over_Lg']:.3g}: "
@@ -175,6 +180,7 @@ def _summary_line(out, s: dict) -> str:
 def cmd_run(args) -> int:
     from .runner import resume_run, run_scene
     from .simulation import Interrupted
+    from .sweep import n_rods, run_sweep
     if (args.scene is None) == (args.resume is None):
         raise ValueError("give a scene file, or --resume DIR (not both)")
     if args.resume is not None:
@@ -187,9 +193,12 @@ def cmd_run(args) -> int:
         out = args.out or scene.output.dir
         if out is None:
             raise SceneError(f"{_scene_name(args)}: output.dir: give --out DIR or output.dir")
+    parallel = _parallel(args)
     try:
         if args.resume is not None:
             s = resume_run(out, progress=not args.quiet)
+        elif parallel and n_rods(scene) > 1 and not args.checkpoint_every:
+            s = run_sweep(scene, out, overwrite=args.overwrite, progress=not args.quiet, **parallel)
         else:
             s = run_scene(scene, out, progress=scene.output.progress and not args.quiet,
                           overwrite=args.overwrite, checkpoint_every=args.checkpoint_every)
@@ -291,6 +300,31 @@ def cmd_render(args) -> int:
     return 0
 
 
+ARCH = dict(choices=("cpu", "cuda", "vulkan", "metal"), default=None,
+            help="Taichi's backend (default cpu; float64 where the device has it)")
+"""The --arch flag of run, info and every study (runtime.py)."""
+
+
+def _executor_flags(p) -> None:
+    """--executor, --jobs, --scheduler: how the independent tasks run (executor.py)."""
+    from .executor import EXECUTORS, cores
+    p.add_argument("--executor", choices=EXECUTORS, default="local", help="local: worker processes "
+                   "on this machine (default); dask: dask.distributed (pip install -e \".[dask]\")")
+    p.add_argument("--jobs", type=_count, default=None, help=f"worker processes (default: the "
+                   f"cores, {cores()} here; 1: all in this process, with a progress bar)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="dask: join the cluster of this "
+                   "scheduler, e.g. tcp://10.0.0.1:8786 (default: a LocalCluster of --jobs workers)")
+
+
+def _parallel(args) -> dict | None:
+    """The executor options of the command line; None: run in this process."""
+    if args.executor == "local" and args.jobs == 1:
+        return None
+    if args.scheduler and args.executor != "dask":
+        raise ValueError("--scheduler: only with --executor dask")
+    return {"executor": args.executor, "jobs": args.jobs, "scheduler": args.scheduler}
+
+
 def parser() -> argparse.ArgumentParser:
     fmt = argparse.RawDescriptionHelpFormatter
     top = argparse.ArgumentParser(prog="taichirod", description=MAIN_HELP, formatter_class=fmt)
@@ -312,12 +346,15 @@ def parser() -> argparse.ArgumentParser:
                      "the end of the window of steps that passes it); SIGINT and SIGTERM write one too")
     run.add_argument("--resume", metavar="DIR", help="go on with the run in DIR from its last "
                      "checkpoint, bit for bit as if it had not stopped (no scene, no --set)")
+    _executor_flags(run)
+    run.add_argument("--arch", **ARCH)
     run.set_defaults(func=cmd_run)
 
     info = sub.add_parser("info", help="print the derived numbers of a scene, without running it",
                           description=INFO_HELP, formatter_class=fmt)
     info.add_argument("scene", help="the scene file (TOML)")
     info.add_argument("--set", **sets)
+    info.add_argument("--arch", **ARCH)
     info.set_defaults(func=cmd_info)
 
     ren = sub.add_parser("render", help="render the VTK series of a run: stills, movies",
@@ -349,9 +386,12 @@ def _study_parser(sub, fmt) -> None:
         fig.add_argument("--out", default=f"runs/{name}", help=f"output folder (default runs/{name})")
         fig.add_argument("--quick", action="store_true", help="a coarse version, under a minute")
         fig.add_argument("--quiet", action="store_true", help="no progress bar")
+        fig.add_argument("--arch", **ARCH)
         if name == "phase-diagram":
             fig.add_argument("--protocol", choices=["push", "pull"], default="push",
                              help="push (Fig. 2) or pull back (Fig. 4(e)); default push")
+        if name in PARALLEL_FIGURES:
+            _executor_flags(fig)
         fig.set_defaults(func=cmd_figure)
     st = studies.add_parser("coiling", help="coil radius against feeding height", formatter_class=fmt,
                             description="taichirod study coiling: feed a 3D string onto the substrate "
@@ -380,8 +420,8 @@ def _study_parser(sub, fmt) -> None:
                     "(default 0: one bond b0, so refining also thins the string)")
     st.add_argument("--Q", type=_positive, default=10.0,
                     help="Q = m g / (gamma u), weight-driven over feed speed (default 10)")
-    st.add_argument("--jobs", type=_count, default=1, help="feeds run at once, one process and "
-                    "core each (default 1; above 1 a line per finished feed, no progress bars)")
+    _executor_flags(st)
+    st.add_argument("--arch", **ARCH)
     st.add_argument("--quiet", action="store_true", help="no progress bar")
     st.set_defaults(func=cmd_study)
 
@@ -389,6 +429,8 @@ def _study_parser(sub, fmt) -> None:
 def main(argv=None) -> int:
     args = parser().parse_args(argv)
     os.environ.setdefault("ENABLE_TAICHI_HEADER_PRINT", "False")   # before taichi is imported
+    if getattr(args, "arch", None):
+        os.environ["TAICHIROD_ARCH"] = args.arch                   # runtime.py, and the workers
     from .errors import SimulationError
     try:
         return args.func(args)

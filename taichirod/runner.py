@@ -60,10 +60,11 @@ def build_simulation(scene, observers=()) -> Simulation:
                       integrator_options=options)
 
 
-def write_final(path: Path, x: np.ndarray) -> None:
+def write_final(path: Path, x: np.ndarray, first_rod: int = 0) -> None:
     R, N, D = x.shape
     names = ["rod", "bead", "x", "y", "z"][: 2 + D]
-    table = np.column_stack([np.repeat(np.arange(R), N), np.tile(np.arange(N), R), x.reshape(R * N, D)])
+    table = np.column_stack([np.repeat(np.arange(R) + first_rod, N), np.tile(np.arange(N), R),
+                             x.reshape(R * N, D)])
     np.savetxt(path, table, delimiter=",", header=",".join(names), comments="",
                fmt=["%d", "%d"] + ["%.12g"] * D)
 
@@ -88,7 +89,7 @@ def _write_summary(path: Path, summary: dict) -> None:
 
 
 RUN_FILES = ("summary.json", "observables.csv", "final.csv", "series.pvd", "series_rod*.pvd", "frames",
-             checkpoint.NAME)
+             checkpoint.NAME, "tasks")
 """What a run writes into its folder (the module docstring): a folder holding any of it holds a run."""
 
 
@@ -104,26 +105,28 @@ def prepare_output(out: Path, overwrite: bool) -> None:
     out.mkdir(parents=True, exist_ok=True)
 
 
-def _observers(sim, scene, out: Path, extra_observers=()) -> list:
+def _observers(sim, scene, out: Path, extra_observers=(), rods: range | None = None) -> list:
     extra = [(coiling.COLUMNS, coiling.coiling_rows)] if is_coiling(sim) else []
-    observers = [ObservablesCSV(out / "observables.csv", extra=extra), *extra_observers]
+    first = rods.start if rods is not None else 0
+    observers = [ObservablesCSV(out / "observables.csv", extra=extra, first_rod=first), *extra_observers]
     if scene.output.vtk:
-        observers.append(VTKObserver(out, scene.output.fields))
+        observers.append(VTKObserver(out, scene.output.fields, rods=rods))
     return observers
 
 
 def run_scene(scene, out_dir, progress: bool = False, extra_observers=(), overwrite: bool = False,
-              checkpoint_every: float | None = None) -> dict:
+              checkpoint_every: float | None = None, rods: range | None = None) -> dict:
     """Run a validated scene, writing its files into out_dir (refused if it holds another run,
     unless overwrite: prepare_output); returns the summary. checkpoint_every: simulated time
-    between checkpoints (DIR/checkpoint.npz; one is also written on SIGINT / SIGTERM)."""
+    between checkpoints (DIR/checkpoint.npz; one is also written on SIGINT / SIGTERM). rods: the
+    numbers of the scene's rods when it is a slice of a batch (sweep.py), as its files name them."""
     out = Path(out_dir)
     prepare_output(out, overwrite)
     sim = build_simulation(scene)
     records = sum(seg.record for seg in sim.segments)
     frames = (sim.n_steps // sim.frame_steps if sim.frame_steps else 0) + records + 1 if scene.output.vtk else 0
     memory.check_disk(out, sim.model, frames, records)
-    sim.observers = _observers(sim, scene, out, extra_observers)
+    sim.observers = _observers(sim, scene, out, extra_observers, rods)
     summary = {
         "versions": versions(),
         "scene": scene.model_dump(mode="json"),
@@ -131,6 +134,7 @@ def run_scene(scene, out_dir, progress: bool = False, extra_observers=(), overwr
         "integrator": {"name": sim.integrator.name, "dt": sim.dt,
                        "dt_max": sim.integrator.dt_max() if math.isfinite(sim.integrator.dt_max()) else None},
         "checkpoint_every": checkpoint_every,
+        "rods": [rods.start, rods.stop] if rods is not None else None,   # a slice of a batch
     }
     return _execute(sim, out, summary, progress)
 
@@ -147,11 +151,16 @@ def resume_run(out_dir, progress: bool = False) -> dict:
     saved = checkpoint.load(out)
     scene = validate(summary["scene"], str(path))
     sim = build_simulation(scene)
-    sim.observers = _observers(sim, scene, out)
+    rods = summary.get("rods")
+    sim.observers = _observers(sim, scene, out, rods=range(*rods) if rods else None)
     for key in ("failure", "final", "label"):
         summary.pop(key, None)
     summary["resumed_at"] = summary.get("resumed_at", []) + [saved.clock["t"]]
     return _execute(sim, out, summary, progress, saved)
+
+
+def _first_rod(summary: dict) -> int:
+    return summary["rods"][0] if summary.get("rods") else 0
 
 
 def _execute(sim, out: Path, summary: dict, progress: bool, resume=None) -> dict:
@@ -161,13 +170,13 @@ def _execute(sim, out: Path, summary: dict, progress: bool, resume=None) -> dict
         snap = sim.run(progress=progress, checkpoints=out, checkpoint_every=summary["checkpoint_every"],
                        resume=resume)
     except SimulationError as e:                  # the guard stopped it: say why, keep the state
-        write_final(out / "final.csv", sim.state.x.to_numpy())
+        write_final(out / "final.csv", sim.state.x.to_numpy(), _first_rod(summary))
         summary.update({"failure": e.record(), "steps": sim.state.steps, "t": sim.state.t})
         _write_summary(out / "summary.json", summary)
         raise
-    write_final(out / "final.csv", snap.x)
+    write_final(out / "final.csv", snap.x, _first_rod(summary))
     summary.update({
-        "final": rows(snap, sim.model),
+        "final": [{**row, "rod": row["rod"] + _first_rod(summary)} for row in rows(snap, sim.model)],
         "label": sim.protocol.label(sim.state),
         "steps": sim.state.steps,
         "t": sim.state.t,

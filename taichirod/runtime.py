@@ -1,19 +1,33 @@
-"""The one place where Taichi is initialised: CPU backend, float64.
+"""The one place where Taichi is initialised: float64, on the CPU by default.
 
+The architecture comes from TAICHIROD_ARCH (cpu, cuda, vulkan, metal; the command line's --arch
+sets it, and worker processes inherit it); one that this machine lacks is refused, where Taichi
+itself would fall back to the CPU without saying so.
 advanced_optimization is off: it made the implicit integrator's kernel compile 10x slower
 (150 s against 13 s, measured) for no measurable gain in speed of these serial per-rod loops.
 """
+import os
+
 import taichi as ti
 
+ARCHES = ("cpu", "cuda", "vulkan", "metal")
 _ready = False
 
 
 def init() -> None:
-    """Initialise Taichi once per process (CPU, x64, float64)."""
+    """Initialise Taichi once per process (TAICHIROD_ARCH, default cpu; float64)."""
     global _ready
     if not _ready:
-        ti.init(arch=ti.cpu, default_fp=ti.f64, default_ip=ti.i32, log_level=ti.WARN,
+        name = os.environ.get("TAICHIROD_ARCH", "cpu")
+        if name not in ARCHES:
+            raise ValueError(f"--arch: must be one of {ARCHES}, got {name!r}")
+        arch = getattr(ti, name)
+        ti.init(arch=arch, default_fp=ti.f64, default_ip=ti.i32, log_level=ti.WARN,
                 advanced_optimization=False)
+        got = ti.lang.impl.current_cfg().arch
+        if name != "cpu" and got in (ti.x64, ti.arm64):
+            ti.reset()
+            raise ValueError(f"--arch {name}: this machine has no {name} device (Taichi would run on the CPU)")
         _ready = True
 
 

@@ -36,11 +36,13 @@ def rows(snap: Snapshot, model) -> list[dict]:
 
 
 class ObservablesCSV(Observer):
-    def __init__(self, path: Path, extra=()):
+    def __init__(self, path: Path, extra=(), first_rod: int = 0):
         """extra: (columns, rows) pairs, rows(snap, model) -> one dict of those columns per rod,
-        appended to the COLUMNS of every row."""
+        appended to the COLUMNS of every row; first_rod: the number of rod 0 in the column rod
+        (a slice of a batch, executor.py)."""
         self.path = Path(path)
         self.extra = list(extra)
+        self.first_rod = first_rod
         self._file = None
 
     def begin(self, sim) -> None:
@@ -59,6 +61,7 @@ class ObservablesCSV(Observer):
             for row, added in zip(table, more(snap, self.model)):
                 row.update(added)
         for row in table:
+            row["rod"] += self.first_rod
             self._writer.writerow({k: (f"{v:.10g}" if isinstance(v, float) else v) for k, v in row.items()})
         self._file.flush()
 

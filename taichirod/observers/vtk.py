@@ -112,12 +112,15 @@ class VTKObserver(Observer):
     the frame before (a record that falls on a movie frame) is not written twice.
     """
 
-    def __init__(self, out_dir, fields=POINT_FIELDS):
+    def __init__(self, out_dir, fields=POINT_FIELDS, rods: range | None = None):
+        """rods: the numbers of the snapshot's rods in their batch, when they are a slice of it
+        (executor.py): their series are named by them, as the whole batch's would be."""
         unknown = set(fields) - set(POINT_FIELDS)
         if unknown:
             raise ValueError(f"unknown point fields {sorted(unknown)}; choose from {POINT_FIELDS}")
         self.out_dir = Path(out_dir)
         self.fields = tuple(fields)
+        self.rods = rods
         self._last_t = None
         self._writers: list[SeriesWriter] | None = None
 
@@ -135,10 +138,10 @@ class VTKObserver(Observer):
                 writer._write_pvd()
 
     def _make_writers(self, n_rods: int) -> list[SeriesWriter]:
-        if n_rods == 1:
+        if n_rods == 1 and self.rods is None:
             return [SeriesWriter(self.out_dir)]
         return [SeriesWriter(self.out_dir, f"series_rod{r:03d}", f"frames/rod{r:03d}")
-                for r in range(n_rods)]
+                for r in (self.rods or range(n_rods))]
 
     def sample(self, snap: Snapshot) -> None:
         if snap.t == self._last_t:
@@ -154,7 +157,7 @@ class VTKObserver(Observer):
                 "friction": np.asarray(snap.friction[r], dtype=np.int32),
                 "curvature": np.asarray(snap.curvature[r], dtype=np.float64),
             }
-            fields = {"eps_y": float(snap.eps_y[r]), "rod": r}
+            fields = {"eps_y": float(snap.eps_y[r]), "rod": r if self.rods is None else self.rods[r]}
             if snap.n_free is not None:
                 fields["n_free"] = int(snap.n_free[r])
             if snap.fed_length is not None:

@@ -13,16 +13,15 @@ from __future__ import annotations
 import csv
 import io
 import json
-import multiprocessing
 import shutil
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from functools import partial
 from pathlib import Path
 
 import numpy as np
 
+from ..executor import run_tasks
 from ..files import replace_text
 from ..model import B0_PAPER, Model, paper_model
 from ..observers.coiling import COLUMNS as COILING_COLUMNS, STEADY_LOOPS, CoilingObserver, coiling_rows
@@ -141,7 +140,7 @@ def _row(coil, r, kind, H_over_Lg, G, L_g, sim, wall) -> dict:
 def coiling_study(out_dir, heights=(1.0, 2.0, 4.0), L_over_Lg=(), fed: float = 20.0,
                   push_N: int = 100, integrator: str = "incremental", dt: float | None = None,
                   step: float = STEP,
-                  samples: int = 100, progress: bool = False, jobs: int = 1,
+                  samples: int = 100, progress: bool = False, parallel: dict | None = None,
                   **model_options) -> list[dict]:
     """Sweep the feeding height H / L_g (one feed each, to ``fed`` L_g; model_options go to
     coil_model: L_g, beads_per_Lg, Q, mu, dim, diameter_over_Lg, ...) and L / L_g (one batched push of the
@@ -161,9 +160,10 @@ def coiling_study(out_dir, heights=(1.0, 2.0, 4.0), L_over_Lg=(), fed: float = 2
     finished feeds, and a rerun with the same parameters (out/study.json) skips them (a feed cut
     short is run again, its folder afresh).
     Returns the rows. Either sweep may be empty. Runs take ~fed L_g / (u dt) steps each: use
-    a small ``fed`` or a coarse beads_per_Lg for a quick look. jobs > 1 runs the feeds in that
-    many processes at once (one core each; Taichi does not spread one run over cores); with
-    progress, a line on stderr as each ends instead of the progress bars.
+    a small ``fed`` or a coarse beads_per_Lg for a quick look. parallel: executor options
+    (executor, jobs, scheduler: executor.run_tasks), the feeds run as its tasks (one core each;
+    Taichi does not spread one run over cores), with progress a line on stderr as each ends
+    instead of the progress bars.
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -173,25 +173,28 @@ def coiling_study(out_dir, heights=(1.0, 2.0, 4.0), L_over_Lg=(), fed: float = 2
     run = partial(feed_run, fed=fed, samples=samples, integrator=integrator, dt=dt, step=step,
                   **model_options)
 
-    def point(h):
-        return out / "feeds" / f"H_{h:g}"
 
     def finished(row):                                   # each feed is on disk once it ends
         done[row["H_over_Lg"]] = row
         write_csv(out / "coiling.csv", [done[h] for h in heights if h in done])
 
-    if jobs > 1 and len(todo) > 1:
-        context = multiprocessing.get_context("spawn")   # a fresh Taichi runtime per process
-        with ProcessPoolExecutor(min(jobs, len(todo)), mp_context=context) as pool:
-            futures = {pool.submit(run, h, point_dir=point(h)): h for h in todo}
-            for k, f in enumerate(as_completed(futures), 1):
-                finished(f.result())
-                if progress:
-                    print(f"feed from H/L_g = {futures[f]:g} done ({k}/{len(todo)})",
-                          file=sys.stderr, flush=True)
+    if parallel and len(todo) > 1:
+        tasks = [(f"H_{h:g}", (h,)) for h in todo]
+        keys = dict(zip((k for k, _ in tasks), todo))
+
+        def ended(key, row):
+            finished(row)
+            if progress:
+                print(f"feed from H/L_g = {keys[key]:g} done", file=sys.stderr, flush=True)
+
+        _, rerun = run_tasks(partial(_feed_task, run, out), tasks, marks=out / "attempts",
+                             on_done=ended, **parallel)
+        shutil.rmtree(out / "attempts", ignore_errors=True)
+        if rerun:
+            print(f"run again after a worker died: {', '.join(rerun)}", file=sys.stderr, flush=True)
     else:
         for h in todo:
-            finished(run(h, progress=progress, point_dir=point(h)))
+            finished(run(h, progress=progress, point_dir=feed_folder(out, h)))
     rows = [done[h] for h in heights]
     if len(L_over_Lg):
         rows += push_run(L_over_Lg, N=push_N, integrator=integrator, dt=dt, progress=progress,
@@ -199,6 +202,16 @@ def coiling_study(out_dir, heights=(1.0, 2.0, 4.0), L_over_Lg=(), fed: float = 2
     write_csv(out / "coiling.csv", rows)
     plot(rows, out / "coiling.png")
     return rows
+
+
+def feed_folder(out: Path, h: float) -> Path:
+    """The run folder of the feed from H / L_g = h."""
+    return out / "feeds" / f"H_{h:g}"
+
+
+def _feed_task(run, out: Path, h: float) -> dict:
+    """A task of the executor: the feed from H / L_g = h into its run folder."""
+    return run(h, point_dir=feed_folder(out, h))
 
 
 def _finished_feeds(out: Path, parameters: dict) -> dict:

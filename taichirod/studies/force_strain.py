@@ -15,13 +15,14 @@ MU = (0.225, 0.40)
 COLUMNS = ["mu", "eps_y", "state", "fx", "fy", "x_end_over_L", "fx_elastica", "fy_elastica"]
 
 
-def force_strain(out, quick: bool = False, progress: bool = False) -> dict:
+def force_strain(out, quick: bool = False, progress: bool = False, parallel: dict | None = None) -> dict:
     """Run the study; writes OUT/force_strain.csv and .png. Returns a summary with, per mu,
     the first strain that is not P and its state."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     d_eps, eps_max = (0.05, 0.45) if quick else (0.0125, 0.5)
-    rows, model, wall = push_sweep(MU, kind="push", eps_max=eps_max, d_eps=d_eps, progress=progress)
+    rows, model, wall = push_sweep(MU, kind="push", eps_max=eps_max, d_eps=d_eps, progress=progress,
+                                   parallel=parallel)
     e_area = theory.eps_areal_contact()
     pins = {e: theory.solve_pinned(e) for e in {r["eps_y"] for r in rows} if 0 < e < e_area}
     for r in rows:

@@ -30,14 +30,16 @@ def grid(quick: bool):
     return np.round(np.arange(0.05, 1.0001, 0.025), 4), 0.025, 0.7
 
 
-def phase_diagram(out, protocol: str = "push", quick: bool = False, progress: bool = False) -> dict:
+def phase_diagram(out, protocol: str = "push", quick: bool = False, progress: bool = False,
+                  parallel: dict | None = None) -> dict:
     """Run the study; writes OUT/phase_diagram_<protocol>.csv and .png. Returns a summary."""
     if protocol not in ("push", "pull"):
         raise ValueError(f"--protocol: push or pull, got {protocol!r}")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     mu, d_eps, eps_max = grid(quick)
-    rows, model, wall = push_sweep(mu, kind=protocol, eps_max=eps_max, d_eps=d_eps, progress=progress)
+    rows, model, wall = push_sweep(mu, kind=protocol, eps_max=eps_max, d_eps=d_eps, progress=progress,
+                                   parallel=parallel)
     cells = [r for r in rows if r["direction"] == ("pull" if protocol == "pull" else "push")]
     eps = sorted({r["eps_y"] for r in cells})              # one solve per strain, not per cell
     mu_c = dict(zip(eps, theory.mu_c_curve(np.array(eps)).tolist()))

@@ -9,12 +9,14 @@ import io
 import time
 from pathlib import Path
 
+from ..executor import run_tasks
 from ..files import replace_text
 from ..model import paper_model
 from ..observers.base import Observer
 from ..observers.observables import rows
 from ..protocols import make_protocol
 from ..simulation import Simulation
+from ..sweep import interleave, slices
 
 
 class Records(Observer):
@@ -35,17 +37,35 @@ class Records(Observer):
 
 
 def push_sweep(mu, kind: str = "push", eps_max: float = 0.7, d_eps: float = 0.025,
-               wait_factor: float = 2.0, N: int = 30, progress: bool = False, **model_options):
+               wait_factor: float = 2.0, N: int = 30, progress: bool = False, parallel: dict | None = None,
+               **model_options):
     """Run the paper's strip (N beads, no self-contact: a pushed strip does not fold) for
     every mu at once under the protocol ``kind``, with the implicit integrator (it reproduces
-    AB2's states and forces: README "Speed and accuracy"). Returns (rows, model, wall_s)."""
-    model = paper_model(N=N, mu=tuple(float(m) for m in mu), self_contact=False, **model_options)
+    AB2's states and forces: README "Speed and accuracy"). parallel: executor options
+    (executor, jobs, scheduler: executor.run_tasks), the mu cut into that many slices, their
+    rows merged record by record as one batch writes them. Returns (rows, model, wall_s)."""
+    mu = tuple(float(m) for m in mu)
+    model = paper_model(N=N, mu=mu, self_contact=False, **model_options)
+    options = (kind, eps_max, d_eps, wait_factor, N, model_options)
+    t0 = time.perf_counter()
+    if not parallel or len(mu) == 1:
+        rows = push_slice(mu, 0, options, progress)
+    else:
+        bounds = slices(len(mu), parallel.get("jobs"))
+        tasks = [(f"mu{a:04d}", (mu[a:b], a, options)) for a, b in bounds]
+        parts, _ = run_tasks(push_slice, tasks, **parallel)
+        rows = interleave(parts, [b - a for a, b in bounds])
+    return rows, model, time.perf_counter() - t0
+
+
+def push_slice(mu, first_rod: int, options: tuple, progress: bool = False) -> list[dict]:
+    """A task: the rows of the rods mu (numbered from first_rod) of push_sweep."""
+    kind, eps_max, d_eps, wait_factor, N, model_options = options
+    model = paper_model(N=N, mu=mu, self_contact=False, **model_options)
     records = Records()
     segments = make_protocol(kind, model.L, model.u, eps_max, d_eps, wait_factor)
-    sim = Simulation(model, segments, integrator="implicit", observers=[records])
-    t0 = time.perf_counter()
-    sim.run(progress=progress)
-    return records.rows, model, time.perf_counter() - t0
+    Simulation(model, segments, integrator="implicit", observers=[records]).run(progress=progress)
+    return [{**row, "rod": row["rod"] + first_rod} for row in records.rows]
 
 
 def write_rows(path: Path, rows: list[dict], columns: list[str]) -> None:

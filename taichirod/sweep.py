@@ -1,0 +1,113 @@
+"""A batch cut into slices of rods, run as independent tasks by the executor (executor.py), and
+merged back into exactly the files one process writes: observables.csv (its rows interleaved
+record by record, rod by rod), final.csv, the VTK series of each rod (series_rodNNN.pvd and
+frames/rodNNN/, which each slice names by the rods' numbers in the batch) and summary.json
+(the final rows of every rod; steps: the most any slice took; wall_s: the slices' sum).
+
+Rods of a batch never interact and each keeps its own step, so a slice of it gives its rods'
+numbers bit for bit (tests/test_executor.py).
+"""
+from __future__ import annotations
+
+import json
+import shutil
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .executor import cores, run_tasks
+from .files import replace_text
+from .model import from_scene
+from .runner import describe, prepare_output, run_scene, versions
+
+TASKS = "tasks"        # DIR/tasks/rods000-004/: a slice's own run folder, removed once merged
+
+
+def n_rods(scene) -> int:
+    sweep = scene.sweep
+    return len(sweep.mu or sweep.L_over_Lg or [None])
+
+
+def slice_scene(scene, a: int, b: int):
+    """The scene of rods a .. b-1 of its sweep."""
+    cut = {k: v[a:b] for k, v in scene.sweep.model_dump().items() if v}
+    return scene.model_copy(update={"sweep": scene.sweep.model_copy(update=cut)})
+
+
+def slices(R: int, jobs: int | None) -> list[tuple[int, int]]:
+    """(a, b) bounds of at most jobs (default: the cores) contiguous slices of R rods."""
+    parts = np.array_split(np.arange(R), min(R, jobs or cores()))
+    return [(int(p[0]), int(p[-1]) + 1) for p in parts if len(p)]
+
+
+def run_slice(scene_json: dict, folder: str, a: int, b: int) -> dict:
+    """A task: rods a .. b-1 of the scene, into their own run folder (kept if already finished)."""
+    from .scene.loader import validate
+    out = Path(folder)
+    done = out / "summary.json"
+    if done.exists() and "final" in json.loads(done.read_text()):
+        return json.loads(done.read_text())
+    scene = slice_scene(validate(scene_json, "scene"), a, b)
+    return run_scene(scene, out, overwrite=True, rods=range(a, b))
+
+
+def run_sweep(scene, out_dir, executor: str = "local", jobs: int | None = None,
+              scheduler: str | None = None, overwrite: bool = False, progress: bool = False) -> dict:
+    """Run a scene's batch as slices on the executor and merge them into out_dir; returns the
+    summary. With progress, one line on stderr as each slice ends."""
+    out = Path(out_dir)
+    prepare_output(out, overwrite)
+    bounds = slices(n_rods(scene), jobs)
+    scene_json = scene.model_dump(mode="json")
+    tasks = [(f"rods{a:03d}-{b - 1:03d}", (scene_json, str(out / TASKS / f"rods{a:03d}-{b - 1:03d}"), a, b))
+             for a, b in bounds]
+
+    def done(key, summary):
+        if progress:
+            print(f"{key} done: t = {summary['t']:.4g}", file=sys.stderr, flush=True)
+
+    t0 = time.perf_counter()
+    summaries, rerun = run_tasks(run_slice, tasks, executor, jobs, scheduler, out / TASKS / "attempts", done)
+    summary = merge(out, scene, [Path(t[1][1]) for t in tasks], summaries)
+    summary.update({"executor": {"name": executor, "jobs": jobs or cores(), "tasks": [t[0] for t in tasks],
+                                 "rerun": rerun}, "total_s": time.perf_counter() - t0})
+    replace_text(out / "summary.json", json.dumps(summary, indent=2, default=float))
+    shutil.rmtree(out / TASKS)
+    return summary
+
+
+def interleave(parts: list[list[str]], counts: list[int]) -> list[str]:
+    """Rows of each record, slice by slice: parts[k] holds counts[k] rows per record."""
+    records = len(parts[0]) // counts[0]
+    return [row for j in range(records) for part, c in zip(parts, counts) for row in part[j * c:(j + 1) * c]]
+
+
+def merge(out: Path, scene, folders: list[Path], summaries: list[dict]) -> dict:
+    """The slices' files, in out as one process would write them."""
+    counts = [s["model"]["R"] for s in summaries]
+    for name, by_record in (("observables.csv", True), ("final.csv", False)):
+        texts = []
+        for f in folders:
+            with open(f / name, newline="") as file:       # keep the CSV's own line ends
+                texts.append(file.readlines())
+        rows = interleave([t[1:] for t in texts], counts) if by_record else [r for t in texts for r in t[1:]]
+        replace_text(out / name, texts[0][0] + "".join(rows))
+    for f in folders:
+        for pvd in f.glob("series_rod*.pvd"):
+            shutil.move(pvd, out / pvd.name)
+        if (f / "frames").is_dir():
+            (out / "frames").mkdir(exist_ok=True)
+            for rod in (f / "frames").iterdir():
+                shutil.move(rod, out / "frames" / rod.name)
+    stats = [s.get("integrator_stats", {}) for s in summaries]
+    merged = {k: [v for st in stats for v in st[k]] for k in stats[0]}
+    first = summaries[0]
+    return {"versions": versions(), "scene": scene.model_dump(mode="json"),
+            "model": describe(from_scene(scene)), "integrator": first["integrator"],
+            "checkpoint_every": None, "rods": None,
+            "final": [row for s in summaries for row in s["final"]],
+            "label": first["label"], "steps": max(s["steps"] for s in summaries), "t": first["t"],
+            "integrator_stats": merged, "wall_s": sum(s["wall_s"] for s in summaries),
+            "compile_s": max(s["compile_s"] for s in summaries)}

@@ -1,0 +1,90 @@
+"""The executor (executor.py, sweep.py): a batch cut into slices run by worker processes, on the
+local pool or a dask LocalCluster, merges into exactly the files of one process (cmp: the
+observables, the final state, every VTK frame and series), because rods of a batch never
+interact and each keeps its own step. A worker killed under its task has the task run again,
+and the merged output is still whole."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+SWEEP = ["scenes/pinned.toml", "--set", "sweep.mu=[0.2, 0.4, 0.6, 1.0]", "--set", "protocol.eps_max=0.1",
+         "--quiet"]
+SLOW = ["--set", "rod.N=200", "--set", "integrator.tol=1e-8"]     # a few seconds per slice
+
+
+def taichirod(*args):
+    return subprocess.run([sys.executable, "-m", "taichirod.cli", *args], capture_output=True,
+                          text=True, timeout=600)
+
+
+def files(out: Path) -> dict:
+    names = ["observables.csv", "final.csv"] + [str(p.relative_to(out)) for p in out.rglob("*.vtu")]
+    names += [p.name for p in out.glob("*.pvd")]
+    return {name: (out / name).read_bytes() for name in sorted(names)}
+
+
+@pytest.fixture(scope="module")
+def single(tmp_path_factory):
+    out = tmp_path_factory.mktemp("single") / "run"
+    p = taichirod("run", *SWEEP, "--out", str(out), "--jobs", "1")
+    assert p.returncode == 0, p.stderr
+    return files(out)
+
+
+@pytest.mark.parametrize("executor", ["local", "dask"])
+def test_a_sweep_split_over_two_workers_is_the_single_run(tmp_path, single, executor):
+    if executor == "dask":
+        pytest.importorskip("distributed")
+    out = tmp_path / executor
+    p = taichirod("run", *SWEEP, "--out", str(out), "--jobs", "2", "--executor", executor)
+    assert p.returncode == 0, p.stderr
+    assert files(out) == single
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["executor"]["tasks"] == ["rods000-001", "rods002-003"]
+    assert [r["rod"] for r in summary["final"]] == [0, 1, 2, 3] and not (out / "tasks").exists()
+
+
+def _workers(parent: int) -> list[int]:
+    """The pool's worker processes under parent (not its resource tracker)."""
+    found = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+            cmd = (stat.parent / "cmdline").read_bytes()
+        except OSError:
+            continue
+        if int(fields[1]) == parent and b"resource_tracker" not in cmd:
+            found.append(int(stat.parent.name))
+    return found
+
+
+def test_a_killed_worker_has_its_task_run_again(tmp_path):
+    whole, out = tmp_path / "whole", tmp_path / "killed"
+    assert taichirod("run", *SWEEP, *SLOW, "--out", str(whole), "--jobs", "1").returncode == 0
+    proc = subprocess.Popen([sys.executable, "-m", "taichirod.cli", "run", *SWEEP, *SLOW, "--out",
+                             str(out), "--jobs", "2"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 300
+    while not list(out.glob("tasks/rods*/observables.csv")) and time.monotonic() < deadline:
+        time.sleep(0.05)                                  # the workers are stepping
+    workers = _workers(proc.pid)
+    assert workers
+    os.kill(workers[0], signal.SIGKILL)
+    _, err = proc.communicate(timeout=600)
+    assert proc.returncode == 0, err
+    assert files(out) == files(whole)
+    assert json.loads((out / "summary.json").read_text())["executor"]["rerun"]
+
+
+def test_a_missing_device_is_refused_in_one_line():
+    p = taichirod("info", "scenes/pinned.toml", "--arch", "cuda")
+    if p.returncode == 0:
+        pytest.skip("this machine has a CUDA device")
+    assert p.returncode == 2
+    assert p.stderr.strip().splitlines()[-1] == ("pinned.toml: --arch cuda: this machine has no cuda "
+                                                 "device (Taichi would run on the CPU)")
