@@ -6,6 +6,7 @@ import json
 import math
 import os
 import sys
+from functools import partial
 from pathlib import Path
 
 from .integrators import INTEGRATORS
@@ -275,6 +276,12 @@ def _with_suffix(path: Path | None, suffix: str) -> Path | None:
     return None if path is None else path.with_name(path.stem + suffix + path.suffix)
 
 
+def _say_replaced(field: str, old: list[str]) -> None:
+    """render: one line on stderr naming the earlier outputs (maybe of another field) replaced."""
+    if old:
+        print(f"taichirod: replacing {', '.join(old)} (now coloured by {field})", file=sys.stderr)
+
+
 def cmd_render(args) -> int:
     from .render import render_series
     run_dir = Path(args.dir)
@@ -291,9 +298,7 @@ def cmd_render(args) -> int:
         frames = run_dir / "png" / suffix.lstrip("_") if args.frames else None
         written = render_series(pvd, out_png=_with_suffix(still, suffix),
                                 movie=_with_suffix(movie, suffix), frames_dir=frames,
-                                on_replace=lambda old: old and print(
-                                    f"taichirod: replacing {', '.join(old)} (now coloured by "
-                                    f"{settings['field']})", file=sys.stderr), **settings)
+                                on_replace=partial(_say_replaced, settings["field"]), **settings)
         shown = [p for p in written if p.parent != frames]
         n_png = len(written) - len(shown)
         print(f"{pvd}: " + ", ".join(map(str, shown)) + (f", {n_png} frames in {frames}" if frames else ""))

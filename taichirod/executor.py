@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+from collections import Counter
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
@@ -66,9 +67,8 @@ def run_tasks(fn, tasks: list[tuple[str, tuple]], executor: str = "local", jobs:
             done(task[0], _run(fn, task, marks_s))
     else:
         _local(fn, tasks, jobs, marks_s, done, results)
-    rerun = sorted({p.name.split(".")[0] for p in Path(marks).glob("*.*")
-                    if len(list(Path(marks).glob(p.name.split(".")[0] + ".*"))) > 1}) if marks else []
-    return [results[key] for key, _ in tasks], rerun
+    tries = Counter(p.name.rsplit(".", 1)[0] for p in Path(marks).glob("*.*")) if marks else Counter()
+    return [results[key] for key, _ in tasks], sorted(k for k, n in tries.items() if n > 1)
 
 
 def _local(fn, tasks, jobs, marks, done, results) -> None:

@@ -114,9 +114,9 @@ def test_coiling_study_writes_its_table_and_plot(tmp_path):
         table = list(csv.DictReader(f))
     assert len(table) == 2 and float(table[0]["contact_over_Lg"]) > 0
     assert (tmp_path / "coiling.png").stat().st_size > 1000
-    # jobs = 2: the same feeds in two processes give the same rows, in the order of heights
+    # two worker processes (executor.py): the same feeds give the same rows, in the order of heights
     parallel = coiling_study(tmp_path / "jobs", heights=(1.6, 1.8), fed=2.0, beads_per_Lg=2,
-                             samples=4, jobs=2)
+                             samples=4, parallel={"executor": "local", "jobs": 2})
     drop = lambda r: {k: repr(v) for k, v in r.items() if k != "wall_s"}   # noqa: E731 (nan == nan)
     assert [drop(r) for r in parallel] == [drop(r) for r in rows]
 

@@ -88,3 +88,13 @@ def test_a_missing_device_is_refused_in_one_line():
     assert p.returncode == 2
     assert p.stderr.strip().splitlines()[-1] == ("pinned.toml: --arch cuda: this machine has no cuda "
                                                  "device (Taichi would run on the CPU)")
+
+
+def test_the_phase_diagram_batch_over_two_workers_is_the_batch():
+    # every other rod to each worker (the slow, slipping rods shared): the rows, merged record by
+    # record and rod by rod, are those of one batch
+    from taichirod.studies.pushes import push_sweep
+    mu = (0.1, 0.25, 0.4, 0.55, 0.7)
+    one, _, _ = push_sweep(mu, eps_max=0.3, d_eps=0.05)
+    two, _, _ = push_sweep(mu, eps_max=0.3, d_eps=0.05, parallel={"executor": "local", "jobs": 2})
+    assert two == one and [r["rod"] for r in two[:5]] == [0, 1, 2, 3, 4]

@@ -81,6 +81,12 @@ class SeriesWriter:
         self._write_pvd()
         return path
 
+    def restart(self, frames) -> None:
+        """Go on from these (t, path) frames of an earlier writer (a checkpoint): later frames are
+        written again under the same names."""
+        self.frames = [(float(t), f) for t, f in frames]
+        self._write_pvd()
+
     def _write_pvd(self) -> None:
         rows = "".join(f'    <DataSet timestep="{t!r}" group="" part="0" file={quoteattr(f)}/>\n'
                        for t, f in self.frames)
@@ -134,8 +140,7 @@ class VTKObserver(Observer):
         if saved["frames"] is not None:
             self._writers = self._make_writers(len(saved["frames"]))
             for writer, frames in zip(self._writers, saved["frames"]):
-                writer.frames = [(float(t), f) for t, f in frames]
-                writer._write_pvd()
+                writer.restart(frames)
 
     def _make_writers(self, n_rods: int) -> list[SeriesWriter]:
         if n_rods == 1 and self.rods is None:

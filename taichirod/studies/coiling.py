@@ -173,28 +173,25 @@ def coiling_study(out_dir, heights=(1.0, 2.0, 4.0), L_over_Lg=(), fed: float = 2
     run = partial(feed_run, fed=fed, samples=samples, integrator=integrator, dt=dt, step=step,
                   **model_options)
 
-
     def finished(row):                                   # each feed is on disk once it ends
         done[row["H_over_Lg"]] = row
         write_csv(out / "coiling.csv", [done[h] for h in heights if h in done])
 
-    if parallel and len(todo) > 1:
-        tasks = [(f"H_{h:g}", (h,)) for h in todo]
-        keys = dict(zip((k for k, _ in tasks), todo))
+    tasks = [(f"H_{h:g}", (h,)) for h in todo]
+    keys = dict(zip((k for k, _ in tasks), todo))
+    parallel = parallel or {"jobs": 1}              # in this process: Taichi is reset after each
+    many = parallel.get("jobs") != 1                # feed too (the next compiles 2.5x faster)
 
-        def ended(key, row):
-            finished(row)
-            if progress:
-                print(f"feed from H/L_g = {keys[key]:g} done", file=sys.stderr, flush=True)
+    def ended(key, row):
+        finished(row)
+        if progress and many:
+            print(f"feed from H/L_g = {keys[key]:g} done", file=sys.stderr, flush=True)
 
-        _, rerun = run_tasks(partial(_feed_task, run, out), tasks, marks=out / "attempts",
-                             on_done=ended, **parallel)
-        shutil.rmtree(out / "attempts", ignore_errors=True)
-        if rerun:
-            print(f"run again after a worker died: {', '.join(rerun)}", file=sys.stderr, flush=True)
-    else:
-        for h in todo:
-            finished(run(h, progress=progress, point_dir=feed_folder(out, h)))
+    _, rerun = run_tasks(partial(_feed_task, partial(run, progress=progress and not many), out),
+                         tasks, marks=out / "attempts", on_done=ended, **parallel)
+    shutil.rmtree(out / "attempts", ignore_errors=True)
+    if rerun:
+        print(f"run again after a worker died: {', '.join(rerun)}", file=sys.stderr, flush=True)
     rows = [done[h] for h in heights]
     if len(L_over_Lg):
         rows += push_run(L_over_Lg, N=push_N, integrator=integrator, dt=dt, progress=progress,

@@ -9,14 +9,13 @@ import io
 import time
 from pathlib import Path
 
-from ..executor import run_tasks
+from ..executor import cores, run_tasks
 from ..files import replace_text
 from ..model import paper_model
 from ..observers.base import Observer
 from ..observers.observables import rows
 from ..protocols import make_protocol
 from ..simulation import Simulation
-from ..sweep import interleave, slices
 
 
 class Records(Observer):
@@ -49,23 +48,26 @@ def push_sweep(mu, kind: str = "push", eps_max: float = 0.7, d_eps: float = 0.02
     options = (kind, eps_max, d_eps, wait_factor, N, model_options)
     t0 = time.perf_counter()
     if not parallel or len(mu) == 1:
-        rows = push_slice(mu, 0, options, progress)
-    else:
-        bounds = slices(len(mu), parallel.get("jobs"))
-        tasks = [(f"mu{a:04d}", (mu[a:b], a, options)) for a, b in bounds]
+        rows = push_slice(mu, range(len(mu)), options, progress)
+    else:                       # every n-th rod to a task: the slow (slipping) rods are spread
+        n = min(len(mu), parallel.get("jobs") or cores())
+        tasks = [(f"mu{k:04d}", (mu[k::n], range(k, len(mu), n), options)) for k in range(n)]
         parts, _ = run_tasks(push_slice, tasks, **parallel)
-        rows = interleave(parts, [b - a for a, b in bounds])
+        counts = [len(t[1][0]) for t in tasks]
+        records = len(parts[0]) // counts[0]
+        rows = [row for j in range(records) for row in sorted(
+            (row for part, c in zip(parts, counts) for row in part[j * c:(j + 1) * c]), key=lambda r: r["rod"])]
     return rows, model, time.perf_counter() - t0
 
 
-def push_slice(mu, first_rod: int, options: tuple, progress: bool = False) -> list[dict]:
-    """A task: the rows of the rods mu (numbered from first_rod) of push_sweep."""
+def push_slice(mu, rods: range, options: tuple, progress: bool = False) -> list[dict]:
+    """A task: the rows of the rods mu of push_sweep (their numbers there: rods)."""
     kind, eps_max, d_eps, wait_factor, N, model_options = options
     model = paper_model(N=N, mu=mu, self_contact=False, **model_options)
     records = Records()
     segments = make_protocol(kind, model.L, model.u, eps_max, d_eps, wait_factor)
     Simulation(model, segments, integrator="implicit", observers=[records]).run(progress=progress)
-    return [{**row, "rod": row["rod"] + first_rod} for row in records.rows]
+    return [{**row, "rod": rods[row["rod"]]} for row in records.rows]
 
 
 def write_rows(path: Path, rows: list[dict], columns: list[str]) -> None:
