@@ -107,7 +107,12 @@ class Simulation:
                 obs.begin(self)
         bar = Progress(self.n_steps * self.dt, enabled=progress)
         every = checkpoint_every if checkpoints is not None else None
-        next_save = (math.floor(self.state.t / every) + 1) * every if every else math.inf
+
+        def after(t: float) -> float:
+            """The next time at which a checkpoint falls due."""
+            return (math.floor(t / every) + 1) * every if every else math.inf
+
+        next_save = after(self.state.t)
         stop = _StopRequest(checkpoints is not None)
 
         def save(at: checkpoint.Position) -> None:
@@ -133,7 +138,9 @@ class Simulation:
                 for si, seg in enumerate(self.segments):
                     if si < pos.seg:
                         continue
-                    n = pos.left if si == pos.seg and pos.left is not None else int(round(seg.duration / self.dt))
+                    n = int(round(seg.duration / self.dt))       # time quanta to go in it
+                    if si == pos.seg and pos.left is not None:
+                        n = pos.left
                     self._pin(seg.pinned)
                     while n > 0:
                         k, token = min(n, self.chunk), None
@@ -152,7 +159,7 @@ class Simulation:
                             self._emit(self.snapshot(seg.leg, record=False))
                         if self.state.t >= next_save or stop.requested:
                             save(checkpoint.Position(si, n, done))
-                            next_save = (math.floor(self.state.t / every) + 1) * every if every else math.inf
+                            next_save = after(self.state.t)
                             if stop.requested:
                                 raise Interrupted(self.state.t)
                     if seg.record:

@@ -43,14 +43,11 @@ def slices(R: int, jobs: int | None) -> list[tuple[int, int]]:
 
 
 def run_slice(scene_json: dict, folder: str, a: int, b: int) -> dict:
-    """A task: rods a .. b-1 of the scene, into their own run folder (kept if already finished)."""
+    """A task: rods a .. b-1 of the scene, into their own run folder (made afresh: a slice
+    whose worker died is run again from its start)."""
     from .scene.loader import validate
-    out = Path(folder)
-    done = out / "summary.json"
-    if done.exists() and "final" in json.loads(done.read_text()):
-        return json.loads(done.read_text())
     scene = slice_scene(validate(scene_json, "scene"), a, b)
-    return run_scene(scene, out, overwrite=True, rods=range(a, b))
+    return run_scene(scene, Path(folder), overwrite=True, rods=range(a, b))
 
 
 def run_sweep(scene, out_dir, executor: str = "local", jobs: int | None = None,
