@@ -13,12 +13,16 @@ than once (a worker died under them), which the callers record in summary.json.
 """
 from __future__ import annotations
 
+import hashlib
+import json
 import multiprocessing
 import os
 from collections import Counter
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
+
+from .files import replace_text
 
 EXECUTORS = ("local", "dask")
 ROUNDS = 3           # local: pools made again after a worker died, before giving up
@@ -45,10 +49,14 @@ def _run(fn, task, marks: str | None):
 
 
 def run_tasks(fn, tasks: list[tuple[str, tuple]], executor: str = "local", jobs: int | None = None,
-              scheduler: str | None = None, marks: Path | None = None, on_done=None):
+              scheduler: str | None = None, marks: Path | None = None, on_done=None,
+              store: Path | None = None):
     """Run fn(*args) for each (key, args) of tasks; on_done(key, result) as each ends (in this
     process). marks: a folder in which each attempt leaves a file, so that a task run twice
-    (its worker died) is known. Returns ([result per task], [keys run more than once])."""
+    (its worker died) is known. store: a folder in which each result is written (JSON,
+    atomically) as its task ends, with the digest of its arguments, and from which a task of the
+    same key and arguments is taken instead of run again (a study interrupted and started
+    again). Returns ([result per task], [keys run more than once])."""
     if executor not in EXECUTORS:
         raise ValueError(f"--executor: must be one of {EXECUTORS}, got {executor!r}")
     jobs = jobs or cores()
@@ -57,18 +65,33 @@ def run_tasks(fn, tasks: list[tuple[str, tuple]], executor: str = "local", jobs:
 
     def done(key, result):
         results[key] = result
+        if store is not None:
+            replace_text(Path(store) / f"{key}.json", json.dumps({"digest": digests[key], "result": result}))
         if on_done is not None:
             on_done(key, result)
 
-    if executor == "dask":
-        _dask(fn, tasks, jobs, scheduler, marks_s, done)
-    elif jobs == 1 or len(tasks) == 1:
-        for task in tasks:
+    digests = {key: _digest(args) for key, args in tasks}
+    if store is not None:
+        Path(store).mkdir(parents=True, exist_ok=True)
+        for key, _ in tasks:
+            saved = Path(store) / f"{key}.json"
+            if saved.exists() and json.loads(saved.read_text())["digest"] == digests[key]:
+                results[key] = json.loads(saved.read_text())["result"]
+    todo = [t for t in tasks if t[0] not in results]
+    if executor == "dask" and todo:
+        _dask(fn, todo, jobs, scheduler, marks_s, done)
+    elif jobs == 1 or len(todo) == 1:
+        for task in todo:
             done(task[0], _run(fn, task, marks_s))
     else:
-        _local(fn, tasks, jobs, marks_s, done, results)
+        _local(fn, todo, jobs, marks_s, done, results)
     tries = Counter(p.name.rsplit(".", 1)[0] for p in Path(marks).glob("*.*")) if marks else Counter()
     return [results[key] for key, _ in tasks], sorted(k for k, n in tries.items() if n > 1)
+
+
+def _digest(args) -> str:
+    """A digest of a task's arguments (their repr: numbers, strings, tuples, dicts)."""
+    return hashlib.sha256(repr(args).encode()).hexdigest()
 
 
 def _local(fn, tasks, jobs, marks, done, results) -> None:

@@ -98,3 +98,19 @@ def test_the_phase_diagram_batch_over_two_workers_is_the_batch():
     one, _, _ = push_sweep(mu, eps_max=0.3, d_eps=0.05)
     two, _, _ = push_sweep(mu, eps_max=0.3, d_eps=0.05, parallel={"executor": "local", "jobs": 2})
     assert two == one and [r["rod"] for r in two[:5]] == [0, 1, 2, 3, 4]
+
+
+def test_a_study_started_again_takes_its_finished_tasks_from_the_store(tmp_path):
+    # push_sweep keeps each finished task (its rows and the digest of its arguments) in the
+    # store: a rerun takes it from there (shown by a mark put into the stored rows), and
+    # a task of other arguments is run again
+    from taichirod.studies.pushes import push_sweep
+    mu, store = (0.2, 0.6, 1.0), tmp_path / "store"
+    first, _, _ = push_sweep(mu, eps_max=0.05, d_eps=0.05, store=store)
+    saved = json.loads((store / "mu0000.json").read_text())
+    saved["result"][0]["state"] = "taken from the store"
+    (store / "mu0000.json").write_text(json.dumps(saved))
+    again, _, _ = push_sweep(mu, eps_max=0.05, d_eps=0.05, store=store)
+    assert again[0]["state"] == "taken from the store" and again[1:] == first[1:]
+    other, _, _ = push_sweep(mu, eps_max=0.1, d_eps=0.05, store=store)
+    assert other[0]["state"] in ("P", "PS", "CS") and len(other) == 2 * len(first)

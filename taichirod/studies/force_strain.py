@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import theory
-from .pushes import push_sweep, write_rows
+from .pushes import forget, push_sweep, write_rows
 
 MU = (0.225, 0.40)
 COLUMNS = ["mu", "eps_y", "state", "fx", "fy", "x_end_over_L", "fx_elastica", "fy_elastica"]
@@ -21,8 +21,9 @@ def force_strain(out, quick: bool = False, progress: bool = False, parallel: dic
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     d_eps, eps_max = (0.05, 0.45) if quick else (0.0125, 0.5)
+    store = out / "tasks" / "force_strain"                # finished tasks, kept if interrupted
     rows, model, wall = push_sweep(MU, kind="push", eps_max=eps_max, d_eps=d_eps, progress=progress,
-                                   parallel=parallel)
+                                   parallel=parallel, store=store)
     e_area = theory.eps_areal_contact()
     pins = {e: theory.solve_pinned(e) for e in {r["eps_y"] for r in rows} if 0 < e < e_area}
     for r in rows:
@@ -30,6 +31,7 @@ def force_strain(out, quick: bool = False, progress: bool = False, parallel: dic
         r["fx_elastica"] = pin.fx if pin else float("nan")
         r["fy_elastica"] = pin.fy if pin else float("nan")
     write_rows(out / "force_strain.csv", rows, COLUMNS)
+    forget(store)
     plot(rows, out / "force_strain.png")
     first = {}
     for mu in MU:

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import theory
-from .pushes import push_sweep, write_rows
+from .pushes import forget, push_sweep, write_rows
 
 EXPERIMENTS = ((0.19, 0.225), (0.14, 0.175))
 """The paper's experimental (eps_y, mu) at the slip (main text, Fig. 2)."""
@@ -38,15 +38,17 @@ def phase_diagram(out, protocol: str = "push", quick: bool = False, progress: bo
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     mu, d_eps, eps_max = grid(quick)
+    stem = out / f"phase_diagram_{protocol}"
+    store = out / "tasks" / stem.name                     # finished tasks, kept if interrupted
     rows, model, wall = push_sweep(mu, kind=protocol, eps_max=eps_max, d_eps=d_eps, progress=progress,
-                                   parallel=parallel)
+                                   parallel=parallel, store=store)
     cells = [r for r in rows if r["direction"] == ("pull" if protocol == "pull" else "push")]
     eps = sorted({r["eps_y"] for r in cells})              # one solve per strain, not per cell
     mu_c = dict(zip(eps, theory.mu_c_curve(np.array(eps)).tolist()))
     for r in cells:
         r["mu_c_elastica"] = mu_c[r["eps_y"]]
-    stem = out / f"phase_diagram_{protocol}"
     write_rows(stem.with_suffix(".csv"), cells, COLUMNS)
+    forget(store)
     plot(cells, protocol, stem.with_suffix(".png"))
     counts = {s: sum(r["state"] == s for r in cells) for s in MARK}
     return {"cells": len(cells), "states": counts, "wall_s": wall, "N": model.N,

@@ -6,7 +6,9 @@ from __future__ import annotations
 
 import csv
 import io
+import shutil
 import time
+from functools import partial
 from pathlib import Path
 
 from ..executor import cores, run_tasks
@@ -37,26 +39,27 @@ class Records(Observer):
 
 def push_sweep(mu, kind: str = "push", eps_max: float = 0.7, d_eps: float = 0.025,
                wait_factor: float = 2.0, N: int = 30, progress: bool = False, parallel: dict | None = None,
-               **model_options):
+               store: Path | None = None, **model_options):
     """Run the paper's strip (N beads, no self-contact: a pushed strip does not fold) for
     every mu at once under the protocol ``kind``, with the implicit integrator (it reproduces
     AB2's states and forces: README "Speed and accuracy"). parallel: executor options
-    (executor, jobs, scheduler: executor.run_tasks), the mu cut into that many slices, their
-    rows merged record by record as one batch writes them. Returns (rows, model, wall_s)."""
+    (executor, jobs, scheduler: executor.run_tasks; default one batch in this process), the mu
+    dealt round-robin to that many tasks, their rows merged record by record as one batch
+    writes them; store: where each finished task is kept (run_tasks), so that a study
+    interrupted and started again skips it. Returns (rows, model, wall_s)."""
     mu = tuple(float(m) for m in mu)
     model = paper_model(N=N, mu=mu, self_contact=False, **model_options)
     options = (kind, eps_max, d_eps, wait_factor, N, model_options)
+    parallel = parallel or {"jobs": 1}
+    n = min(len(mu), parallel.get("jobs") or cores())   # every n-th rod to a task, so that
+    tasks = [(f"mu{k:04d}", (mu[k::n], range(k, len(mu), n), options)) for k in range(n)]  # they
+    # share the slow (slipping) rods
     t0 = time.perf_counter()
-    if not parallel or len(mu) == 1:
-        rows = push_slice(mu, range(len(mu)), options, progress)
-    else:                       # every n-th rod to a task: the slow (slipping) rods are spread
-        n = min(len(mu), parallel.get("jobs") or cores())
-        tasks = [(f"mu{k:04d}", (mu[k::n], range(k, len(mu), n), options)) for k in range(n)]
-        parts, _ = run_tasks(push_slice, tasks, **parallel)
-        counts = [len(t[1][0]) for t in tasks]
-        records = len(parts[0]) // counts[0]
-        rows = [row for j in range(records) for row in sorted(
-            (row for part, c in zip(parts, counts) for row in part[j * c:(j + 1) * c]), key=lambda r: r["rod"])]
+    parts, _ = run_tasks(partial(push_slice, progress=progress and n == 1), tasks, store=store, **parallel)
+    counts = [len(t[1][0]) for t in tasks]
+    records = len(parts[0]) // counts[0]
+    rows = [row for j in range(records) for row in sorted(
+        (row for part, c in zip(parts, counts) for row in part[j * c:(j + 1) * c]), key=lambda r: r["rod"])]
     return rows, model, time.perf_counter() - t0
 
 
@@ -68,6 +71,13 @@ def push_slice(mu, rods: range, options: tuple, progress: bool = False) -> list[
     segments = make_protocol(kind, model.L, model.u, eps_max, d_eps, wait_factor)
     Simulation(model, segments, integrator="implicit", observers=[records]).run(progress=progress)
     return [{**row, "rod": rods[row["rod"]]} for row in records.rows]
+
+
+def forget(store: Path) -> None:
+    """Remove a finished study's task store (push_sweep), and its folder once empty."""
+    shutil.rmtree(store, ignore_errors=True)
+    if store.parent.is_dir() and not any(store.parent.iterdir()):
+        store.parent.rmdir()
 
 
 def write_rows(path: Path, rows: list[dict], columns: list[str]) -> None:
