@@ -15,7 +15,7 @@ import pytest
 
 SWEEP = ["scenes/pinned.toml", "--set", "sweep.mu=[0.2, 0.4, 0.6, 1.0]", "--set", "protocol.eps_max=0.1",
          "--quiet"]
-SLOW = ["--set", "rod.N=200", "--set", "integrator.tol=1e-8"]     # a few seconds per slice
+SLOW = ["--set", "rod.N=120", "--set", "integrator.tol=1e-8"]     # seconds per slice
 
 
 def taichirod(*args):

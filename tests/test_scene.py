@@ -184,7 +184,8 @@ def test_every_error_is_one_line_naming_the_key(tmp_path, sets, message):
 
 @pytest.mark.parametrize("text, pattern", [
     ("[rod\nN = 3\n", r"^scene\.toml: not valid TOML: .*line 1"),
-    ('include = "missing.toml"\n', r"^/.*/missing\.toml: cannot read the scene file: No such file"),
+    ('include = "missing.toml"\n', r"^scene\.toml: include: 'missing\.toml' is not a file beside it$"),
+    ('include = ""\n', r"^scene\.toml: include: '' is not a file beside it$"),   # found by the fuzz test
     ('include = "scene.toml"\n', r"^scene\.toml: include: circular include$"),
     ("include = 3\n", r"^scene\.toml: include: must be a file name or a list of them, got 3$"),
 ])

@@ -41,7 +41,10 @@ def _read(path: Path, seen: tuple = ()) -> dict:
         raise SceneError(f"{path.name}: include: must be a file name or a list of them, got {inc!r}")
     base: dict = {}
     for f in files:                                   # later files override earlier ones
-        base = _merge(base, _read((path.parent / f).resolve(), seen + (path,)))
+        target = (path.parent / f).resolve()
+        if not target.is_file():
+            raise SceneError(f"{path.name}: include: {f!r} is not a file beside it")
+        base = _merge(base, _read(target, seen + (path,)))
     return _merge(base, data)
 
 
