@@ -74,9 +74,10 @@ def run_tasks(fn, tasks: list[tuple[str, tuple]], executor: str = "local", jobs:
     if store is not None:
         Path(store).mkdir(parents=True, exist_ok=True)
         for key, _ in tasks:
-            saved = Path(store) / f"{key}.json"
-            if saved.exists() and json.loads(saved.read_text())["digest"] == digests[key]:
-                results[key] = json.loads(saved.read_text())["result"]
+            path = Path(store) / f"{key}.json"
+            saved = json.loads(path.read_text()) if path.exists() else {}
+            if saved.get("digest") == digests[key]:
+                results[key] = saved["result"]
     todo = [t for t in tasks if t[0] not in results]
     if executor == "dask" and todo:
         _dask(fn, todo, jobs, scheduler, marks_s, done)

@@ -18,6 +18,7 @@ from ..observers.base import Observer
 from ..observers.observables import rows
 from ..protocols import make_protocol
 from ..simulation import Simulation
+from ..sweep import interleave
 
 
 class Records(Observer):
@@ -56,10 +57,9 @@ def push_sweep(mu, kind: str = "push", eps_max: float = 0.7, d_eps: float = 0.02
     # share the slow (slipping) rods
     t0 = time.perf_counter()
     parts, _ = run_tasks(partial(push_slice, progress=progress and n == 1), tasks, store=store, **parallel)
-    counts = [len(t[1][0]) for t in tasks]
-    records = len(parts[0]) // counts[0]
-    rows = [row for j in range(records) for row in sorted(
-        (row for part, c in zip(parts, counts) for row in part[j * c:(j + 1) * c]), key=lambda r: r["rod"])]
+    rows = interleave(parts, [len(t[1][0]) for t in tasks])      # record by record, then rod by rod
+    R = len(mu)
+    rows = [row for j in range(0, len(rows), R) for row in sorted(rows[j:j + R], key=lambda r: r["rod"])]
     return rows, model, time.perf_counter() - t0
 
 
