@@ -84,7 +84,7 @@ def versions() -> dict:
             "numpy": np.__version__}
 
 
-def _write_summary(path: Path, summary: dict) -> None:
+def write_summary(path: Path, summary: dict) -> None:
     replace_text(path, json.dumps(summary, indent=2, default=float))
 
 
@@ -164,7 +164,7 @@ def _first_rod(summary: dict) -> int:
 
 
 def _execute(sim, out: Path, summary: dict, progress: bool, resume=None) -> dict:
-    _write_summary(out / "summary.json", summary)
+    write_summary(out / "summary.json", summary)
     t0 = time.perf_counter()
     try:
         snap = sim.run(progress=progress, checkpoints=out, checkpoint_every=summary["checkpoint_every"],
@@ -172,7 +172,7 @@ def _execute(sim, out: Path, summary: dict, progress: bool, resume=None) -> dict
     except SimulationError as e:                  # the guard stopped it: say why, keep the state
         write_final(out / "final.csv", sim.state.x.to_numpy(), _first_rod(summary))
         summary.update({"failure": e.record(), "steps": sim.state.steps, "t": sim.state.t})
-        _write_summary(out / "summary.json", summary)
+        write_summary(out / "summary.json", summary)
         raise
     write_final(out / "final.csv", snap.x, _first_rod(summary))
     summary.update({
@@ -185,5 +185,5 @@ def _execute(sim, out: Path, summary: dict, progress: bool, resume=None) -> dict
         "compile_s": sim.compile_s,
         "total_s": time.perf_counter() - t0,
     })
-    _write_summary(out / "summary.json", summary)
+    write_summary(out / "summary.json", summary)
     return summary

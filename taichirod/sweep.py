@@ -9,7 +9,6 @@ numbers bit for bit (tests/test_executor.py).
 """
 from __future__ import annotations
 
-import json
 import shutil
 import sys
 import time
@@ -20,7 +19,7 @@ import numpy as np
 from .executor import cores, run_tasks
 from .files import replace_text
 from .model import from_scene
-from .runner import describe, prepare_output, run_scene, versions
+from .runner import describe, prepare_output, run_scene, versions, write_summary
 
 TASKS = "tasks"        # DIR/tasks/rods000-004/: a slice's own run folder, removed once merged
 
@@ -70,7 +69,7 @@ def run_sweep(scene, out_dir, executor: str = "local", jobs: int | None = None,
     summary = merge(out, scene, [Path(t[1][1]) for t in tasks], summaries)
     summary.update({"executor": {"name": executor, "jobs": jobs or cores(), "tasks": [t[0] for t in tasks],
                                  "rerun": rerun}, "total_s": time.perf_counter() - t0})
-    replace_text(out / "summary.json", json.dumps(summary, indent=2, default=float))
+    write_summary(out / "summary.json", summary)
     shutil.rmtree(out / TASKS)
     return summary
 
