@@ -53,6 +53,13 @@ class State:
         return self._neighbours is not None
 
     @ti.func
+    def extent(self, r):
+        """The beads in the model: 0 .. n_free + 1, the free ones and the clamp pair (all N
+        where every bead is free). A feed's beads beyond are its store, the string not yet fed:
+        they move on with the clamp, straight and at rest length, and enter no force term."""
+        return ti.min(self.n_free[r] + 2, self.model.N)
+
+    @ti.func
     def release(self, r, clamp_v):
         """Free the prescribed beads of rod r that have passed below release_y (a feed's clamp
         point H; never the clamp pair): at each time step, so a freed bead starts at H, moving

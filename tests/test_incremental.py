@@ -30,7 +30,8 @@ def test_quasi_static_push_is_the_pinned_elastica():
     assert c.shape_error <= 0.01
     assert c.mu_error <= 0.03
     assert c.fy_error <= 0.05
-    assert sim.integrator.stats()["escaped"][0] >= 1     # it left the straight column's saddle
+    assert sim.integrator.stats()["shifted"][0] >= 1     # it met the straight column's saddle
+                                                         # (an indefinite Hessian) and left it
 
 
 def test_quasi_static_tip_holds_exactly_above_mu_c():

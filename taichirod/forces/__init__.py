@@ -45,7 +45,7 @@ def compose(model, state, terms):
 
     @ti.func
     def total_force(r):
-        for i in range(model.N):
+        for i in range(state.extent(r)):
             f[r, i] = ti.Vector.zero(ti.f64, model.dim)
         for k in ti.static(range(len(forces))):
             forces[k](r)

@@ -12,7 +12,7 @@ from .term import Term
 
 def build(model: Model, state):
     x, f, n_free = state.x, state.f, state.n_free
-    N, k_b, D, clamp_factor = model.N, model.k_b, model.dim, model.clamp_factor
+    k_b, D, clamp_factor = model.k_b, model.dim, model.clamp_factor
 
     @ti.func
     def stiffness(r, i):
@@ -34,7 +34,7 @@ def build(model: Model, state):
 
     @ti.func
     def force(r):
-        for i in range(1, N - 1):
+        for i in range(1, state.extent(r) - 1):
             ea = x[r, i] - x[r, i - 1]
             ec = x[r, i + 1] - x[r, i]
             ba, bc = ea.norm(), ec.norm()
@@ -53,7 +53,7 @@ def build(model: Model, state):
     @ti.func
     def energy(r) -> ti.f64:
         e = 0.0
-        for i in range(1, N - 1):
+        for i in range(1, state.extent(r) - 1):
             ua = (x[r, i] - x[r, i - 1]).normalized()
             uc = (x[r, i + 1] - x[r, i]).normalized()
             beta, _s, _c = turning(ua, uc)

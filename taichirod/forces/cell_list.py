@@ -61,7 +61,7 @@ class NeighbourList:
         x, cell, head, nxt, x_ref = self.state.x, self.cell, self.head, self.next, self.x_ref
         pair_i, pair_j, n_pairs, overflow, builds = (self.pair_i, self.pair_j, self.n_pairs,
                                                      self.overflow, self.builds)
-        N, D, cap, mask = self.N, self.D, self.capacity, self.n_buckets - 1
+        D, cap, mask, extent = self.D, self.capacity, self.n_buckets - 1, self.state.extent
         gap = self.state.model.chain_gap
         side, cut2, hs2 = self.cutoff, self.cutoff**2, self.half_skin**2
 
@@ -74,17 +74,18 @@ class NeighbourList:
 
         @ti.func
         def build(r):
-            for i in range(N):
+            n_in = extent(r)
+            for i in range(n_in):
                 c = ti.cast(ti.floor(x[r, i] / side), ti.i32)
                 cell[r, i] = c
                 head[r, bucket(c)] = -1
                 x_ref[r, i] = x[r, i]
-            for i in range(N):
+            for i in range(n_in):
                 h = bucket(cell[r, i])
                 nxt[r, i] = head[r, h]
                 head[r, h] = i
             n = 0
-            for i in range(N):
+            for i in range(n_in):
                 for k in range(3**D):                             # the 3^D cells around bead i
                     c = cell[r, i]
                     q = k
@@ -108,7 +109,7 @@ class NeighbourList:
         def update(r):
             """Rebuild the list of rod r if a bead moved more than skin / 2 since the last build."""
             stale = False
-            for i in range(N):
+            for i in range(extent(r)):
                 if (x[r, i] - x_ref[r, i]).norm_sqr() > hs2:
                     stale = True
                     break

@@ -48,8 +48,9 @@ def build(model, state, method: str | None = None):
         @ti.func
         def each_pair(r, with_force: ti.template()) -> ti.f64:
             e = 0.0
-            for i in range(N):
-                for j in range(i + gap, N):
+            n = state.extent(r)
+            for i in range(n):
+                for j in range(i + gap, n):
                     e += pair(r, i, j, with_force)
             return e
     else:

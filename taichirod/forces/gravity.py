@@ -6,17 +6,16 @@ from .term import Term
 
 def build(model, state):
     x, f, mg = state.x, state.f, state.mg
-    N = model.N
 
     @ti.func
     def force(r):
-        for i in range(N):
+        for i in range(state.extent(r)):
             f[r, i][1] -= mg[r]
 
     @ti.func
     def energy(r) -> ti.f64:
         e = 0.0
-        for i in range(N):
+        for i in range(state.extent(r)):
             e += mg[r] * x[r, i][1]
         return e
 

@@ -7,11 +7,11 @@ from .term import Term
 
 def build(model, state):
     x, f = state.x, state.f
-    N, k_st, b0 = model.N, model.k_st, model.b0
+    k_st, b0 = model.k_st, model.b0
 
     @ti.func
     def force(r):
-        for i in range(N - 1):
+        for i in range(state.extent(r) - 1):
             d = x[r, i + 1] - x[r, i]
             b = d.norm()
             t = k_st * (b - b0) / b * d        # tension along the bond
@@ -21,7 +21,7 @@ def build(model, state):
     @ti.func
     def energy(r) -> ti.f64:
         e = 0.0
-        for i in range(N - 1):
+        for i in range(state.extent(r) - 1):
             e += 0.5 * k_st * ((x[r, i + 1] - x[r, i]).norm() - b0) ** 2
         return e
 

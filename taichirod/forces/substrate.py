@@ -62,12 +62,12 @@ def coulomb(t, n, mu, mu_k, may_stick):
 def build(model, state):
     x, f, f_s, v, friction = state.x, state.f, state.f_s, state.v, state.friction
     mu, mu_k, n_free = state.mu, state.mu_k, state.n_free
-    N, D, eps, sig, y_c = model.N, model.dim, model.eps_LJ, model.sigma, model.y_c
+    D, eps, sig, y_c = model.dim, model.eps_LJ, model.sigma, model.y_c
     use_v_th, v_th = model.terms.v_th, model.v_th
 
     @ti.func
     def force(r):
-        for i in range(N):
+        for i in range(state.extent(r)):
             fs = ti.Vector.zero(ti.f64, D)
             state_i = FREE
             y = x[r, i][1]
@@ -87,9 +87,9 @@ def build(model, state):
     def energy(r) -> ti.f64:
         """LJ energy only: friction is not conservative."""
         e = 0.0
-        for i in range(N):
+        for i in range(n_free[r]):
             y = x[r, i][1]
-            if i < n_free[r] and y < y_c:
+            if y < y_c:
                 q6 = (sig / y) ** 6
                 e += eps * (q6 * q6 - q6 + 0.25)
         return e

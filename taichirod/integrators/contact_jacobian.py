@@ -92,7 +92,7 @@ class ContactJacobian:
     def load_column(self, r, p, b: ti.template()):
         """b <- k_ex v_p (the caller applies P: zeroes the rows that carry no force)."""
         D, k_ex = ti.static(self.model.dim, self.model.k_ex)
-        for k in range(self.model.N * D):
+        for k in range(self.state.extent(r) * D):
             b[r, k] = 0.0
         i, j = self.p_i[r, p], self.p_j[r, p]
         for a in ti.static(range(D)):
@@ -101,7 +101,7 @@ class ContactJacobian:
 
     @ti.func
     def store_column(self, r, p, b: ti.template()):
-        for k in range(self.model.N * self.model.dim):
+        for k in range(self.state.extent(r) * self.model.dim):
             self.Z[r, p, k] = b[r, k]
 
     @ti.func
@@ -160,6 +160,7 @@ class ContactJacobian:
             for j in range(k + 1, m):
                 s -= self.S[r, k, j] * self.w[r, j]
             self.w[r, k] = s / self.S[r, k, k]
+        n = self.state.extent(r) * D
         for p in range(m):
-            for k in range(self.model.N * D):
+            for k in range(n):
                 b[r, k] -= self.Z[r, p, k] * self.w[r, p]

@@ -63,6 +63,7 @@ class Count(IntEnum):
     ERROR_AT_FEED = 10        # REJECTED_ERROR whose worst bead is one of the 3 newest free
     SHIFTED = 11              # incremental.py: Hessians shifted (Levenberg-Marquardt), indefinite
     ESCAPED = 12              # incremental.py: moves off a saddle down its unstable mode
+    HESSIANS = 13             # incremental.py: Hessians factored (modified Newton keeps them)
 
 
 @ti.data_oriented
@@ -144,17 +145,17 @@ class BackwardEuler:
     @ti.func
     def _save_internal(self, r):
         self._internal(r)
-        for i in range(self.model.N):
+        for i in range(self.state.extent(r)):
             self.f_int[r, i] = self.state.f[r, i]
 
     @ti.func
     def _residual(self, r, dt):
         """b = -G(x) for G = gamma (x - x_n)/dt - F(x), with the active set."""
         x, n_free, mode = ti.static(self.state.x, self.state.n_free, self.mode)
-        N, D, gamma = ti.static(self.model.N, self.model.dim, self.model.gamma)
+        D, gamma = ti.static(self.model.dim, self.model.gamma)
         eps, sig, y_c = ti.static(self.model.eps_LJ, self.model.sigma, self.model.y_c)
         self._save_internal(r)
-        for i in range(N):
+        for i in range(self.state.extent(r)):
             for a in ti.static(range(D)):
                 self.b[r, i * D + a] = 0.0                 # prescribed: no update
                 if i < n_free[r]:
@@ -206,11 +207,11 @@ class BackwardEuler:
         apart are perturbed together), then the analytic ones (the LJ wall, on y); the
         prescribed beads' rows are the identity. The contact pairs come after (_factor_all)."""
         x, f, n_free = ti.static(self.state.x, self.state.f, self.state.n_free)
-        N, D, w, reach = ti.static(self.model.N, self.model.dim, self.w, self.reach)
+        D, w, reach = ti.static(self.model.dim, self.w, self.reach)
         colours = ti.static(2 * reach + 1)
         nf = n_free[r]
         self._local(r)
-        for i in range(N):
+        for i in range(self.state.extent(r)):
             self.f_loc[r, i] = f[r, i]
             self.xs[r, i] = x[r, i]
             for a in ti.static(range(D)):
@@ -262,7 +263,7 @@ class BackwardEuler:
         """Zero the rows of b that carry no force: prescribed beads, stuck in-plane DOFs."""
         x, n_free, mode = ti.static(self.state.x, self.state.n_free, self.mode)
         D, y_c = ti.static(self.model.dim, self.model.y_c)
-        for i in range(self.model.N):
+        for i in range(self.state.extent(r)):
             for a in ti.static(range(D)):
                 if i >= n_free[r] or (a != 1 and mode[r, i] == STICK and x[r, i][1] < y_c):
                     self.b[r, i * D + a] = 0.0
@@ -270,7 +271,8 @@ class BackwardEuler:
     @ti.func
     def _factor(self, r):
         """Banded LU without pivoting, in place (the multipliers below the diagonal)."""
-        n, w = ti.static(self.model.N * self.model.dim, self.w)
+        w = ti.static(self.w)
+        n = self.state.extent(r) * self.model.dim
         self.negative[r] = 0
         for k in range(n):
             piv = self.A[r, k, w]
@@ -293,7 +295,8 @@ class BackwardEuler:
     @ti.func
     def _solve_band(self, r):
         """b <- A^-1 b with the LU factors of _factor."""
-        n, w = ti.static(self.model.N * self.model.dim, self.w)
+        w = ti.static(self.w)
+        n = self.state.extent(r) * self.model.dim
         for k in range(n):
             for i in range(k + 1, ti.min(k + w + 1, n)):
                 self.b[r, i] -= self.A[r, i, k - i + w] * self.b[r, k]
@@ -390,7 +393,7 @@ class BackwardEuler:
         stick-slip switch or a touchdown is an event (a kink), not a truncation error."""
         x, v, n_free = ti.static(self.state.x, self.state.v, self.state.n_free)
         D, gamma = ti.static(self.model.dim, self.model.gamma)
-        for i in range(self.model.N):
+        for i in range(self.state.extent(r)):
             for a in ti.static(range(D)):
                 self.b[r, i * D + a] = 0.5 * gamma / dt * (x[r, i][a] - self.xn[r, i][a] - dt * v[r, i][a])
                 if a != 1 and self.mode[r, i] == THRESHOLD and x[r, i][1] < self.model.y_c:
@@ -435,7 +438,7 @@ class BackwardEuler:
         eps, sig, y_c, gamma = ti.static(self.model.eps_LJ, self.model.sigma, self.model.y_c,
                                           self.model.gamma)
         self._save_internal(r)
-        for i in range(self.model.N):
+        for i in range(self.state.extent(r)):
             fs = ti.Vector.zero(ti.f64, self.model.dim)
             m = mode[r, i]
             y = x[r, i][1]
@@ -480,7 +483,7 @@ class BackwardEuler:
     def _try_step(self, r, dt):
         """One attempt at the step from x_n: Newton, then the friction set made consistent in up
         to MAX_PASSES passes. Returns (its Step, the Count of the cause if it FAILED)."""
-        for i in range(self.model.N):
+        for i in range(self.state.extent(r)):
             self.visited[r, i] = 1 << self.mode[r, i]
         ok = Step.FAILED
         failed = Count.REJECTED_FRICTION

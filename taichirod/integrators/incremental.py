@@ -17,7 +17,11 @@ from the step's start; ``passes`` > 1 re-solves a step while they change.
 Newton on the banded Hessian plus the contact pairs (implicit.py, contact_jacobian.py), with a
 Levenberg-Marquardt shift where the Hessian is indefinite and a step down the unstable mode at
 a saddle (a buckling column: Phi is descended past it, not solved onto it), and an Armijo line
-search on Phi. A step whose minimisation fails is halved.
+search on Phi. A step whose minimisation fails is halved. The Hessian's factors are kept from
+iteration to iteration and from step to step (modified Newton) while each Newton step is less
+than RATE of the one before and the line search takes it whole; with kept factors a minimum is
+accepted once two successive steps show that rate, so what is left is below the last step,
+the test of full Newton.
 """
 import math
 
@@ -35,6 +39,7 @@ SHIFT_FLOOR = 1e-8   # smallest Levenberg-Marquardt shift, relative to the large
 INCREMENT = 0.025    # default step: u dt = INCREMENT b0 (benchmarks/bench_coiling.py)
 RELAG = 0.1          # a change of c_i that asks for another pass, relative to c_i
 ESCAPE = 1e-2        # the largest move off a saddle, down its unstable mode [b0]
+RATE = 0.5           # kept factors are refreshed once a Newton step is not RATE of the last
 
 
 @ti.data_oriented
@@ -68,6 +73,10 @@ class IncrementalMinimisation(BackwardEuler):
         self.xo = ti.field(ti.types.vector(D, ti.f64), shape=(R, N))  # the iterate before the line search
         self.shift = ti.field(ti.f64, shape=R)              # Levenberg-Marquardt shift
         self.top = ti.field(ti.f64, shape=R)                # largest diagonal of the last Hessian
+        self.stale = ti.field(ti.i32, shape=R)              # 1: the factors held must be refreshed
+        self.factored_dt = ti.field(ti.f64, shape=R)        # the step they were factored for
+        self.factored_n = ti.field(ti.i32, shape=R)         # and the free beads
+        self.stale.fill(1)
         self.h.fill(self.increment)
 
     def default_dt(self) -> float:
@@ -106,7 +115,7 @@ class IncrementalMinimisation(BackwardEuler):
         eps, sig = ti.static(self.model.eps_LJ, self.model.sigma)
         k = self.drag * self.model.gamma / dt
         self._save_internal(r)
-        for i in range(self.model.N):
+        for i in range(self.state.extent(r)):
             d = x[r, i] - self.xn[r, i]
             fi = self.f_int[r, i] - k * d
             if i < n_free[r]:
@@ -137,7 +146,7 @@ class IncrementalMinimisation(BackwardEuler):
                     for bb in ti.static(self.tangential):
                         self.A[r, i * D + a, bb - a + w] += cs * ((1.0 if a == bb else 0.0) - d[a] * d[bb] / s2)
         top = 0.0
-        for k in range(self.model.N * D):
+        for k in range(self.state.extent(r) * D):
             top = ti.max(top, self.A[r, k, w])
         self.top[r] = top
         self._factor_all(r)
@@ -149,14 +158,22 @@ class IncrementalMinimisation(BackwardEuler):
         D, b0 = ti.static(self.model.dim, self.model.b0)
         self.shift[r] = 0.0
         phi = self._phi(r, dt)
-        done, it = 0, 0
+        done, it, last = 0, 0, 0.0
         while it < MAX_NEWTON and done == 0:
             it += 1
-            self._hessian(r, dt)                           # (its contact columns use b)
-            while self.negative[r] > 0:                    # indefinite: shift until it is not
-                self.counts[r, Count.SHIFTED] += 1
-                self.shift[r] = ti.max(10.0 * self.shift[r], SHIFT_FLOOR * self.top[r])
-                self._hessian(r, dt)
+            fresh = 0
+            if (self.stale[r] or self.shift[r] > 0.0 or self.factored_dt[r] != dt
+                    or self.factored_n[r] != n_free[r] or self._contacts_changed(r)):
+                fresh = 1
+                self.counts[r, Count.HESSIANS] += 1
+                self._hessian(r, dt)                       # (its contact columns use b)
+                while self.negative[r] > 0:                # indefinite: shift until it is not
+                    self.counts[r, Count.SHIFTED] += 1
+                    self.shift[r] = ti.max(10.0 * self.shift[r], SHIFT_FLOOR * self.top[r])
+                    self._hessian(r, dt)
+                self.stale[r] = 0
+                self.factored_dt[r] = dt
+                self.factored_n[r] = n_free[r]
             self._gradient(r, dt)
             self._solve(r)                                 # b = the Newton direction
             slope, step = 0.0, 0.0
@@ -166,10 +183,14 @@ class IncrementalMinimisation(BackwardEuler):
             for i in range(n_free[r]):
                 self.xo[r, i] = x[r, i]
             if step <= STEP_TOL * b0 and self.shift[r] == 0.0:
-                done = 1                                   # converged: take the last bit as it is
-                for i in range(n_free[r]):
+                for i in range(n_free[r]):                 # small: take it as it is
                     for a in ti.static(range(D)):
                         x[r, i][a] += self.b[r, i * D + a]
+                if fresh or (last > 0.0 and step <= RATE * last):
+                    done = 1                               # converged (kept factors: what is left
+                elif last > 0.0:                           # is below step RATE / (1 - RATE))
+                    self.stale[r] = 1                      # slow: refresh
+                last = step
             elif self.shift[r] > 0.0 and step <= 1e3 * STEP_TOL * b0:   # a saddle (a straight column):
                 self.counts[r, Count.ESCAPED] += 1         # leave it down its unstable mode
                 if self._escape(r, dt, phi) == 0:
@@ -190,10 +211,15 @@ class IncrementalMinimisation(BackwardEuler):
                 if found == 0:
                     for i in range(n_free[r]):
                         x[r, i] = self.xo[r, i]
-                    if step <= 1e3 * STEP_TOL * b0:
+                    if fresh == 0:
+                        self.stale[r] = 1                  # kept factors gave no descent: refresh
+                    elif step <= 1e3 * STEP_TOL * b0:
                         done = 1                           # Phi's round-off: at the minimum
                     else:
                         it = MAX_NEWTON                    # no descent: the step is halved
+                elif alpha < 1.0 or (fresh == 0 and last > 0.0 and step > RATE * last):
+                    self.stale[r] = 1                      # converging slowly: refresh
+                last = step
                 self.shift[r] *= 0.1
                 if self.shift[r] < SHIFT_FLOOR * self.top[r]:
                     self.shift[r] = 0.0
@@ -206,8 +232,8 @@ class IncrementalMinimisation(BackwardEuler):
         shifted factors (positive definite: their lowest mode is it); returns 1 if Phi fell."""
         x, n_free = ti.static(self.state.x, self.state.n_free)
         D, b0 = ti.static(self.model.dim, self.model.b0)
-        n = n_free[r] * D
-        for k in range(self.model.N * D):                  # a fixed start with every component
+        n, rows = n_free[r] * D, self.state.extent(r) * D
+        for k in range(rows):                              # a fixed start with every component
             self.b[r, k] = ((k * 7919) % 13 - 6.0) / 6.0 + 1.0 / (k + 1.0)
         for _ in range(4):
             self._mask(r)
@@ -215,7 +241,7 @@ class IncrementalMinimisation(BackwardEuler):
             top = 0.0
             for k in range(n):
                 top = ti.max(top, ti.abs(self.b[r, k]))
-            for k in range(self.model.N * D):
+            for k in range(rows):
                 self.b[r, k] = self.b[r, k] / top if k < n else 0.0
         along = 0.0
         for k in range(n):
@@ -241,7 +267,7 @@ class IncrementalMinimisation(BackwardEuler):
     @ti.func
     def _lag(self, r):
         """c_i = mu_i N_i^n at the step's start (mu_k for the beads that slid)."""
-        for i in range(self.model.N):
+        for i in range(self.state.extent(r)):
             self.c[r, i] = 0.0
             if i < self.state.n_free[r]:
                 self.c[r, i] = self._coefficient(r, self.xn[r, i][1], self.kinetic[r, i])
@@ -310,7 +336,7 @@ class IncrementalMinimisation(BackwardEuler):
         x, f = ti.static(self.state.x, self.state.f)
         eps, sig, y_c = ti.static(self.model.eps_LJ, self.model.sigma, self.model.y_c)
         self._save_internal(r)
-        for i in range(self.model.N):
+        for i in range(self.state.extent(r)):
             fs = ti.Vector.zero(ti.f64, self.model.dim)
             m = FREE
             y = x[r, i][1]
@@ -337,9 +363,9 @@ class IncrementalMinimisation(BackwardEuler):
                 tried += 1
                 dt = ti.min(self.h[r], duration - t)
                 self._start_step(r, dt, clamp_v)
-                for i in range(N):
+                for i in range(n_free[r]):
                     self.held[r, i] = 0
-                    if i < n_free[r] and x[r, i][1] < 0.9 * sig:   # no first guess in the wall
+                    if x[r, i][1] < 0.9 * sig:             # no first guess in the wall
                         x[r, i][1] = self.xn[r, i][1]
                 self._lag(r)
                 ok = self._minimise(r, dt)                  # Step.SOLVED (1) or FAILED (0)
