@@ -1,8 +1,9 @@
 """Coiling convergence: the steady coil radius of a 40 L_g feed from H = 3 L_g (mu = 0.2,
-mu_k = 0.8 mu, Q = 10, k_ex b0^2 = 3 k_b, 50 records) with the incremental solver, against its
-step u dt / b0, the resolution (beads per L_g, at u dt = L_g / 160), the friction passes and
-Q (= 10 / drag), and
-against AB2 at 4 beads per L_g (benchmarks/data/coiling_ab2_bpl4.json, 552 s; --ab2 reruns it).
+mu_k = 0.8 mu, Q = 10, k_ex b0^2 = 3 k_b, contact diameter L_g / 4, 50 records) with the
+incremental solver at 6 beads per L_g (the study's string), against its step u dt, the
+friction passes, Q (= 10 / drag) and the feeder's noise, and against AB2 at 4 beads per L_g
+(benchmarks/data/coiling_ab2_bpl4.json; --ab2 reruns it, ~10 minutes). The resolution is
+refined by ensembles (--ensemble, one file per resolution), which --work-precision plots.
 
 R is the mean of the newest loop's radius over the steady records (n_loops >= 2), sd their
 loop-to-loop spread (observers/coiling.steady_coil). Writes benchmarks/results/coiling.json
@@ -10,7 +11,7 @@ loop-to-loop spread (observers/coiling.steady_coil). Writes benchmarks/results/c
 
     python benchmarks/bench_coiling.py [--quick] [--ab2]
     python benchmarks/bench_coiling.py --ensemble 6 [--beads-per-Lg 4] [--diameter-over-Lg 0.25]   # run-to-run spread
-    python benchmarks/bench_coiling.py --fixed-diameter   # refinement at a fixed string thickness
+    python benchmarks/bench_coiling.py --work-precision   # error in R against wall time, from the ensembles
 """
 from __future__ import annotations
 
@@ -20,13 +21,12 @@ import time
 from pathlib import Path
 
 import numpy as np
-from scipy.optimize import brentq
 
 from taichirod import runtime
 from taichirod.observers.coiling import CoilingObserver, steady_coil
 from taichirod.protocols import make_feed
 from taichirod.simulation import Simulation
-from taichirod.studies.coiling import coil_model
+from taichirod.studies.coiling import NOISE_OVER_LG, coil_model
 
 HERE = Path(__file__).parent
 AB2 = HERE / "data" / "coiling_ab2_bpl4.json"
@@ -35,11 +35,12 @@ H, FED, SAMPLES, K_EX = 3.0, 40.0, 50, 3.0
 
 
 def feed(integrator="incremental", beads_per_Lg=4, step=0.025, drag=1.0, passes=1, fed=FED, seed=0,
-         diameter_over_Lg=0.0):
+         diameter_over_Lg=0.0, noise_over_Lg=NOISE_OVER_LG):
     """One feed; step = u dt / b0 of the incremental solver; diameter_over_Lg: the contact
-    diameter held fixed (0: b0, which thins the string as it is refined). Returns its record."""
+    diameter held fixed (0: b0, which thins the string as it is refined); noise_over_Lg: the
+    feeder's imperfection. Returns its record."""
     model = coil_model(fed=fed, beads_per_Lg=beads_per_Lg, k_ex_ratio=K_EX, seed=seed,
-                       diameter_over_Lg=diameter_over_Lg)
+                       diameter_over_Lg=diameter_over_Lg, noise_over_Lg=noise_over_Lg)
     coil = CoilingObserver()
     options = ({"dt": step * model.b0 / model.u, "drag": drag, "passes": passes}
                if integrator == "incremental" else None)
@@ -53,20 +54,27 @@ def feed(integrator="incremental", beads_per_Lg=4, step=0.025, drag=1.0, passes=
     return {"integrator": integrator, "beads_per_Lg": beads_per_Lg, "fed_over_Lg": fed,
             "step_over_b0": step if integrator == "incremental" else None,
             "Q": 10.0 / drag if drag > 0 else float("inf"), "passes": passes, "seed": seed,
-            "diameter_over_Lg": 2.0 * model.sigma / L_g,
+            "diameter_over_Lg": 2.0 * model.sigma / L_g, "noise_over_Lg": noise_over_Lg,
             "R_over_Lg": s["R"] / L_g, "sd_over_Lg": s["sd"] / L_g, "steady_records": s["n"],
             "n_loops": coil.rows[-1]["n_loops"], "contact_over_Lg": coil.rows[-1]["contact_length"] / L_g,
             "steps": sim.state.steps, "wall_s": wall, "stepping_s": sim.wall_s,
             "rows": coil.rows}
 
 
+BPL, D = 6, 0.25
+"""The study's string (studies.coiling.STUDY): 6 beads per L_g, contact diameter L_g / 4."""
+
+
 def plan(quick: bool):
+    """The study's feed at 6 beads per L_g against its step u dt (L_g / 40 .. L_g / 320), the
+    friction passes, Q = 10 / drag and the feeder's noise."""
+    base = dict(beads_per_Lg=BPL, diameter_over_Lg=D)
     if quick:
-        return [dict(step=0.1, fed=12.0), dict(step=0.05, fed=12.0)]
-    return ([dict(step=s) for s in (0.1, 0.05, 0.025, 0.0125)]
-            + [dict(step=0.025, passes=2)]
-            + [dict(step=0.025, drag=d) for d in (1 / 3, 1 / 10)]
-            + [dict(step=0.025 * b / 4, beads_per_Lg=b) for b in (6, 8, 12, 16)])
+        return [dict(base, step=0.15, fed=12.0), dict(base, step=0.075, fed=12.0)]
+    step = BPL / 160
+    return ([dict(base, step=step * f) for f in (4, 2, 1, 0.5)] + [dict(base, step=step, passes=2)]
+            + [dict(base, step=step, drag=d) for d in (1 / 3, 1 / 10)]
+            + [dict(base, step=step, noise_over_Lg=NOISE_OVER_LG * f) for f in (0.1, 10)])
 
 
 def plot(runs, ref, path):
@@ -74,38 +82,28 @@ def plot(runs, ref, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(1, 4, figsize=(17, 3.8), constrained_layout=True)
-    base = [r for r in runs if r["beads_per_Lg"] == 4 and r["Q"] == 10 and r["passes"] == 1]
-    panels = [(ax[0], base, "step_over_b0", "step $u\\,dt/b_0$ (4 beads per $L_g$)", True),
-              (ax[1], [r for r in runs if r["step_over_b0"] == 0.025 * r["beads_per_Lg"] / 4
-                       and r["Q"] == 10 and r["passes"] == 1],
-               "beads_per_Lg", "beads per $L_g$ ($u\\,dt = L_g/160$)", False),
-              (ax[2], [r for r in runs if r["step_over_b0"] == 0.025 and r["beads_per_Lg"] == 4 and r["passes"] == 1],
-               "Q", "$Q = mg/(\\gamma u)$ (4 beads per $L_g$)", True)]
-    for a, rs, key, label, logx in panels:
-        rs = sorted(rs, key=lambda r: r[key])
-        a.errorbar([r[key] for r in rs], [r["R_over_Lg"] for r in rs], yerr=[r["sd_over_Lg"] for r in rs],
-                   fmt="o-", capsize=3, label="incremental (bars: loop-to-loop sd)")
+    fig, ax = plt.subplots(1, 3, figsize=(13, 3.8), constrained_layout=True)
+    default = dict(passes=1, Q=10.0, noise_over_Lg=NOISE_OVER_LG)
+    picks = {"step": dict(default), "Q": dict(default, step=BPL / 160),
+             "noise": dict(passes=1, Q=10.0, step=BPL / 160)}
+
+    def chosen(r, keep):
+        return all(np.isclose(r[{"step": "step_over_b0"}.get(k, k)], v) for k, v in keep.items())
+
+    panels = [(ax[0], picks["step"], lambda r: r["step_over_b0"] / BPL, "step $u\\,dt / L_g$"),
+              (ax[1], picks["Q"], lambda r: r["Q"], "$Q = mg/(\\gamma u)$"),
+              (ax[2], picks["noise"], lambda r: r["noise_over_Lg"], "feeder noise $\\delta_x / L_g$")]
+    for a, keep, key, label in panels:
+        rs = sorted((r for r in runs if chosen(r, keep)), key=key)
+        a.errorbar([key(r) for r in rs], [r["R_over_Lg"] for r in rs], yerr=[r["sd_over_Lg"] for r in rs],
+                   fmt="o-", capsize=3, label="incremental, 6 beads per $L_g$ (bars: loop-to-loop sd)")
         if ref is not None:
             a.axhline(ref["R_over_Lg"], color="k", lw=1, label="AB2, 4 beads per $L_g$")
-            a.axhspan(ref["R_over_Lg"] - ref["sd_over_Lg"], ref["R_over_Lg"] + ref["sd_over_Lg"],
-                      color="k", alpha=0.08)
-        if logx:
-            a.set_xscale("log")
+        a.set_xscale("log")
         a.set_xlabel(label)
         a.set_ylabel("steady coil radius $R/L_g$")
     ax[0].legend(frameon=False, fontsize=8)
-    if ref is not None:
-        pts = base + [ref]
-        ax[3].loglog([r["wall_s"] for r in base],
-                     [abs(r["R_over_Lg"] - ref["R_over_Lg"]) / ref["R_over_Lg"] for r in base], "o-",
-                     label="incremental, $u\\,dt/b_0$ = " + ", ".join(f"{r['step_over_b0']:g}" for r in base))
-        ax[3].axvline(ref["wall_s"], color="k", lw=1, label=f"AB2 ({ref['wall_s']:.0f} s)")
-        ax[3].set_xlabel("wall time [s]")
-        ax[3].set_ylabel("$|R - R_{AB2}| / R_{AB2}$ (4 beads per $L_g$)")
-        ax[3].legend(frameon=False, fontsize=8)
-        del pts
-    fig.suptitle(f"40 $L_g$ fed from H = 3 $L_g$, mu = 0.2: the steady coil radius")
+    fig.suptitle("40 $L_g$ fed from H = 3 $L_g$, mu = 0.2, d = $L_g$/4: the steady coil radius")
     fig.savefig(path, dpi=120)
     plt.close(fig)
 
@@ -136,47 +134,68 @@ def ensemble(members: int, beads_per_Lg: int, diameter_over_Lg: float = 0.0) -> 
           f"+- {summary['R_sem']:.4f} (standard error; one run's sd {summary['R_run_sd']:.4f}); wrote {path}")
 
 
-def fixed_diameter() -> None:
-    """The resolution series with the contact diameter held at L_g / 4 (the 4-beads-per-L_g
-    string's): R against beads per L_g at u dt = L_g / 160, a Richardson extrapolation of the
-    finest three (order fitted), and coarser steps at 8 beads per L_g (the fast setting)."""
-    path = OUT / "coiling_fixed_diameter.json"
-    runs = []
-    todo = ([dict(beads_per_Lg=b, step=0.025 * b / 4) for b in (4, 6, 8, 12, 16)]
-            + [dict(beads_per_Lg=8, step=s) for s in (0.1, 0.2)])
-    for kw in todo:
-        runs.append(feed(diameter_over_Lg=0.25, **kw))
-        r = runs[-1]
-        print(f"{r['beads_per_Lg']:3d} beads per L_g, u dt/b0 {r['step_over_b0']:g}: R/L_g {r['R_over_Lg']:.4f} "
-              f"(sd {r['sd_over_Lg']:.3f}), loops {r['n_loops']:.2f}, contact/L_g {r['contact_over_Lg']:.3f}, "
-              f"overlap {max(x['overlap_max'] for x in r['rows']) / (0.125 * 4):.3f} sigma, {r['wall_s']:.1f} s", flush=True)
-        path.write_text(json.dumps({"runs": [{k: v for k, v in x.items() if k != "rows"} for x in runs]},
-                                   default=float, indent=1))
-    out = summarise(runs)
-    path.write_text(json.dumps(out, default=float, indent=1))
-    c, f = out["converged"], out["richardson"]
-    print(f"Richardson from {f['beads_per_Lg']} beads per L_g: order {f['order']}, R/L_g -> {f['R_inf']}; "
-          f"from {c['beads_per_Lg']}: R/L_g = {c['R']:.4f} +- {c['half_range']:.4f} (mean, half range); wrote {path}")
+WORK_PRECISION = [("incremental", b, f"coiling_ensemble_bpl{b}_d0.25.json") for b in (4, 6, 8, 12)] + [
+    ("incremental, full Newton (2f7caae)", 6, "coiling_ensemble_bpl6_d0.25_full_newton.json")]
+"""The ensembles of the work-precision plot: (solver, beads per L_g, file in results/); the
+finest incremental one is the reference."""
 
 
-def summarise(runs: list[dict]) -> dict:
-    """Richardson R = R_inf + C h^p (h = 1 / beads per L_g) through the coarsest three of the
-    series, and the converged value: the mean and half range of the finest three."""
-    series = sorted((r for r in runs if r["step_over_b0"] == 0.025 * r["beads_per_Lg"] / 4),
-                    key=lambda r: r["beads_per_Lg"])
-    h = np.array([1.0 / r["beads_per_Lg"] for r in series[:3]])
-    R = np.array([r["R_over_Lg"] for r in series[:3]])
-    ratio = (R[0] - R[1]) / (R[1] - R[2])            # = (h0^p - h1^p) / (h1^p - h2^p)
-    f = lambda q: (h[0] ** q - h[1] ** q) / (h[1] ** q - h[2] ** q) - ratio     # noqa: E731
-    p = R_inf = None
-    if f(0.5) * f(8.0) < 0:
-        p = brentq(f, 0.5, 8.0)
-        R_inf = R[2] - (R[1] - R[2]) * h[2] ** p / (h[1] ** p - h[2] ** p)
-    fine = np.array([r["R_over_Lg"] for r in series[-3:]])
-    return {"runs": [{k: v for k, v in x.items() if k != "rows"} for x in runs],
-            "richardson": {"beads_per_Lg": [r["beads_per_Lg"] for r in series[:3]], "order": p, "R_inf": R_inf},
-            "converged": {"beads_per_Lg": [r["beads_per_Lg"] for r in series[-3:]], "R": fine.mean(),
-                          "half_range": 0.5 * (fine.max() - fine.min())}}
+def work_precision() -> None:
+    """|R - R_ref| / R_ref against the wall time of one run (the median over an ensemble), for
+    the ensembles of WORK_PRECISION (--ensemble N --beads-per-Lg B --diameter-over-Lg 0.25)
+    and AB2 at 4 beads per L_g (the same string: d = b0 = L_g / 4); R_ref the ensemble mean at
+    the finest resolution, the bars the standard errors of the two means, added. Writes
+    results/coiling_work_precision.{json,png} and prints the table."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    def load(name):
+        d = json.loads((OUT / name).read_text())
+        R = np.array([r["R_over_Lg"] for r in d["runs"]])
+        return {"R": R.mean(), "sem": R.std(ddof=1) / np.sqrt(len(R)), "run_sd": R.std(ddof=1),
+                "members": len(R), "wall_s": float(np.median([r["wall_s"] for r in d["runs"]])),
+                "stepping_s": float(np.median([r["stepping_s"] for r in d["runs"]])),
+                "loops": float(np.mean([r["n_loops"] for r in d["runs"]]))}
+
+    rows = [{"solver": solver, "beads_per_Lg": b, **load(name)} for solver, b, name in WORK_PRECISION
+            if (OUT / name).exists()]
+    ref = max((r for r in rows if r["solver"] == "incremental"), key=lambda r: r["beads_per_Lg"])
+    ab2 = json.loads(AB2.read_text())
+    rows.append({"solver": "ab2", "beads_per_Lg": 4, "R": ab2["R_over_Lg"], "sem": 0.0, "run_sd": None,
+                 "members": 1, "wall_s": ab2["wall_s"], "stepping_s": ab2["stepping_s"], "loops": ab2["n_loops"]})
+    for r in rows:
+        r["error"] = abs(r["R"] - ref["R"]) / ref["R"]
+        r["error_bar"] = (r["sem"] + ref["sem"]) / ref["R"] if r is not ref else ref["sem"] / ref["R"]
+    fig, ax = plt.subplots(figsize=(6.2, 4.2), constrained_layout=True)
+    for solver, marker in (("incremental", "o-"), ("incremental, full Newton (2f7caae)", "s"), ("ab2", "^")):
+        rs = sorted((r for r in rows if r["solver"] == solver and r is not ref), key=lambda r: r["wall_s"])
+        if rs:
+            ax.errorbar([r["wall_s"] for r in rs], [r["error"] for r in rs], yerr=[r["error_bar"] for r in rs],
+                        fmt=marker, capsize=3, label=solver)
+            for r in rs:
+                ax.annotate(f"{r['beads_per_Lg']}", (r["wall_s"], r["error"]), textcoords="offset points",
+                            xytext=(4, 4), fontsize=8)
+    ax.axhline(0.01, color="k", lw=0.8, ls=":", label="1%")
+    ax.axvline(30.0, color="k", lw=0.8, ls="--", label="30 s")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("wall time of one 40 $L_g$ feed [s] (one core)")
+    ax.set_ylabel(f"$|R - R_{{ref}}| / R_{{ref}}$ ($R_{{ref}}$: {ref['beads_per_Lg']} beads per $L_g$)")
+    ax.set_title("coil radius at H = 3 $L_g$, d = $L_g$/4: error against work\n(labels: beads per $L_g$; "
+                 "bars: standard errors of the ensemble means)", fontsize=9)
+    ax.legend(frameon=False, fontsize=8)
+    fig.savefig(OUT / "coiling_work_precision.png", dpi=120)
+    plt.close(fig)
+    (OUT / "coiling_work_precision.json").write_text(json.dumps({"reference": ref, "rows": rows},
+                                                                default=float, indent=1))
+    print(f"{'solver':36s} {'b/Lg':>4s} {'runs':>4s} {'R/L_g':>7s} {'sem':>6s} {'run sd':>6s} {'loops':>5s} "
+          f"{'error':>7s} {'wall s':>7s}")
+    for r in rows:
+        sd = "-" if r["run_sd"] is None else f"{r['run_sd']:.4f}"
+        print(f"{r['solver']:36s} {r['beads_per_Lg']:4d} {r['members']:4d} {r['R']:7.4f} {r['sem']:6.4f} {sd:>6s} "
+              f"{r['loops']:5.2f} {100 * r['error']:6.2f}% {r['wall_s']:7.1f}")
+    print(f"wrote {OUT / 'coiling_work_precision.json'} and {OUT / 'coiling_work_precision.png'}")
 
 
 def main():
@@ -188,22 +207,22 @@ def main():
     p.add_argument("--beads-per-Lg", type=int, default=4, help="with --ensemble: the resolution")
     p.add_argument("--diameter-over-Lg", type=float, default=0.0, help="with --ensemble: the contact "
                    "diameter / L_g held (default 0: b0)")
-    p.add_argument("--fixed-diameter", action="store_true", help="instead: refine at a fixed contact "
-                   "diameter L_g / 4 (4 to 16 beads per L_g, ~20 minutes)")
+    p.add_argument("--work-precision", action="store_true", help="instead: the error in R against "
+                   "wall time, from the ensembles already in results/ (no runs)")
     args = p.parse_args()
+    if args.work_precision:
+        return work_precision()
     runtime.init()
     OUT.mkdir(exist_ok=True)
     if args.ensemble:
         return ensemble(args.ensemble, args.beads_per_Lg, args.diameter_over_Lg)
-    if args.fixed_diameter:
-        return fixed_diameter()
     ref = json.loads(AB2.read_text()) if AB2.exists() and not args.quick else None
     if args.ab2:
         ref = feed("ab2")
         AB2.write_text(json.dumps(ref, default=float, indent=1))
     runs = []
     name = "coiling_quick" if args.quick else "coiling"
-    print(f"{'integrator':12s} {'b/Lg':>4s} {'u dt/b0':>8s} {'Q':>5s} {'pass':>4s} {'R/L_g':>7s} "
+    print(f"{'integrator':12s} {'b/Lg':>4s} {'u dt/b0':>8s} {'Q':>5s} {'pass':>4s} {'noise':>7s} {'R/L_g':>7s} "
           f"{'sd':>6s} {'n':>3s} {'loops':>5s} {'contact/Lg':>10s} {'wall s':>7s}")
     for r in ([ref] if ref else []) + [None] * len(plan(args.quick)):
         if r is None:
@@ -215,6 +234,7 @@ def main():
                 default=float, indent=1))
         step = "-" if r["step_over_b0"] is None else f"{r['step_over_b0']:g}"
         print(f"{r['integrator']:12s} {r['beads_per_Lg']:4d} {step:>8s} {r['Q']:5.3g} {r['passes']:4d} "
+              f"{r['noise_over_Lg']:7.1e} "
               f"{r['R_over_Lg']:7.4f} {r['sd_over_Lg']:6.3f} {r['steady_records']:3d} {r['n_loops']:5.2f} "
               f"{r['contact_over_Lg']:10.3f} {r['wall_s']:7.1f}", flush=True)
     plot(runs, ref, OUT / f"{name}.png")

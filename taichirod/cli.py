@@ -155,11 +155,12 @@ def cmd_figure(args) -> int:
 
 def cmd_study(args) -> int:
     from .studies.coiling import coiling_study
+    string = {k: getattr(args, k) for k in ("beads_per_Lg", "diameter_over_Lg", "k_ex_ratio")
+              if getattr(args, k) is not None}               # the rest: studies.coiling.STUDY
     rows = coiling_study(args.out, heights=args.heights, L_over_Lg=args.L_over_Lg or (),
                          fed=args.fed, samples=args.samples, integrator=args.integrator,
-                         step=args.step, Q=args.Q, diameter_over_Lg=args.diameter_over_Lg,
-                         progress=not args.quiet and sys.stderr.isatty(), parallel=_parallel(args),
-                         beads_per_Lg=args.beads_per_Lg, mu=args.mu, k_ex_ratio=args.k_ex_ratio)
+                         step=args.step, Q=args.Q, mu=args.mu, parallel=_parallel(args),
+                         progress=not args.quiet and sys.stderr.isatty(), **string)
     for r in rows:
         print(f"{r['kind']}: H/L_g = {r['H_over_Lg']:.3g}, L/L_g = {r['L_over_Lg']:.3g}: "
               f"R/L_g = {r['R_over_Lg']:.3g}, loops {r['n_loops']:.2f}, "
@@ -405,24 +406,24 @@ def _study_parser(sub, fmt) -> None:
                             "contact length, deepest interpenetration) and OUT/coiling.png.\n\n"
                             "example: taichirod study coiling --out runs/coil --heights 2,4,6 --fed 40")
     st.add_argument("--out", required=True, help="output folder")
-    st.add_argument("--heights", type=_floats, default=(1.0, 2.0, 4.0),
-                    help="feeding heights H / L_g, comma-separated (default 1,2,4)")
+    st.add_argument("--heights", type=_floats, default=(1.0, 2.0, 3.0, 4.0, 6.0),
+                    help="feeding heights H / L_g, comma-separated (default 1,2,3,4,6)")
     st.add_argument("--L-over-Lg", dest="L_over_Lg", type=_floats,
                     help="L / L_g of pushed 3D strips (N = 100), comma-separated (default none)")
-    st.add_argument("--fed", type=_positive, default=20.0, help="fed length / L_g (default 20)")
-    st.add_argument("--beads-per-Lg", type=_count, default=8, help="resolution (default 8)")
+    st.add_argument("--fed", type=_positive, default=40.0, help="fed length / L_g (default 40)")
+    st.add_argument("--beads-per-Lg", type=_count, help="resolution (default 6)")
     st.add_argument("--mu", type=_nonnegative, default=0.2, help="static friction (default 0.2)")
-    st.add_argument("--k-ex-ratio", dest="k_ex_ratio", type=_positive, default=1.0,
-                    help="contact stiffness k_ex b0^2 / k_b (default 1, as the coiling scenes; "
+    st.add_argument("--k-ex-ratio", dest="k_ex_ratio", type=_positive,
+                    help="contact stiffness k_ex b0^2 / k_b (default 3; the coiling scenes have 1: "
                     "stiffer contacts overlap less and shorten the AB2 step)")
     st.add_argument("--samples", type=_count, default=100, help="recorded instants per run (default 100)")
     st.add_argument("--integrator", choices=sorted(INTEGRATORS), default="incremental",
                     help="time integrator (default incremental: each step an energy minimum)")
-    st.add_argument("--step", type=_positive, default=0.025,
-                    help="incremental: the step u dt / b0 (default 0.025)")
-    st.add_argument("--diameter-over-Lg", dest="diameter_over_Lg", type=_nonnegative, default=0.0,
+    st.add_argument("--step", type=_positive, default=None,
+                    help="incremental: the step u dt / b0 (default: u dt = L_g / 160)")
+    st.add_argument("--diameter-over-Lg", dest="diameter_over_Lg", type=_nonnegative,
                     help="contact diameter of the string / L_g, held as --beads-per-Lg refines "
-                    "(default 0: one bond b0, so refining also thins the string)")
+                    "(default 0.25; 0: one bond b0, so refining also thins the string)")
     st.add_argument("--Q", type=_positive, default=10.0,
                     help="Q = m g / (gamma u), weight-driven over feed speed (default 10)")
     _executor_flags(st)

@@ -138,10 +138,13 @@ def make_feed(model: Model, height: float, fed_length: float, n_hang: int = 3,
     """Feed the string of ``model`` through a clamp at ``height`` up to ``fed_length``.
 
     At t = 0 beads 0..n_hang-1 hang straight below H (the tip, bead 0, at
-    H - (n_hang - 1/2) b0), with the model's horizontal noise on beads 1..n_hang-1 (x,
-    and z in 3D), and the rest are stacked on the vertical line above, bead n_hang at
-    H + b0/2. The feed is recorded ``samples`` times, then waits ``wait`` [2 b0 / u]
-    (recorded) with the clamp at rest. height, fed_length [2 b0].
+    H - (n_hang - 1/2) b0), and the rest are stacked on the vertical line above, bead n_hang
+    at H + b0/2. Every bead but the tip is off that line by the model's horizontal noise (in
+    [0, delta_x) in x, and z in 3D), which it keeps until it is freed: a feeder's imperfection.
+    The instabilities of the laid string (the onset of coiling) then grow from it, not from
+    the solver's round-off, so they do not depend on the solver's tolerance. The feed is
+    recorded ``samples`` times, then waits ``wait`` [2 b0 / u] (recorded) with the clamp at
+    rest. height, fed_length [2 b0].
 
     Gravity: Model.mg = rho g b0 with rho g = EI (L/L_g)^3 / L^3 and L = (N - 2) b0, the
     longest length that can be fed; for a target L_g, give the model L_over_Lg = L / L_g.
@@ -160,7 +163,7 @@ def make_feed(model: Model, height: float, fed_length: float, n_hang: int = 3,
     x = np.zeros((model.N, model.dim))
     x[:, 1] = height + b0 * (np.arange(model.N) - n_hang + 0.5)
     for a in [0] if model.dim == 2 else [0, 2]:
-        x[1:n_hang, a] = rng.uniform(0.0, model.delta_x, n_hang - 1)
+        x[1:, a] = rng.uniform(0.0, model.delta_x, model.N - 1)
     t_feed = (fed_length - fed_0) / u
     segments = [Segment(t_feed / samples, -u, "feed", True) for _ in range(samples)]
     if wait > 0:

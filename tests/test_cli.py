@@ -224,6 +224,18 @@ def test_protocol_segments():
     assert waits == pytest.approx([14 * 0.25] * 2)                 # t_wait = t_push (SM)
 
 
+def test_study_coiling_help_states_the_defaults_the_study_uses():
+    # the string's defaults live in studies.coiling.STUDY (the command line leaves them unset,
+    # so it need not import taichi for --help); the help must say what they are
+    from taichirod.studies.coiling import STUDY
+    p = taichirod("study", "coiling", "--help")
+    assert p.returncode == 0, p.stderr
+    text = " ".join(p.stdout.split())
+    for flag, key in (("--beads-per-Lg", "beads_per_Lg"), ("--diameter-over-Lg", "diameter_over_Lg"),
+                      ("--k-ex-ratio", "k_ex_ratio")):
+        assert f"(default {STUDY[key]:g}" in text.split(flag, 2)[2], flag
+
+
 def test_study_coiling_writes_its_table_and_plot(tmp_path):
     # a tiny feed (fed 2 L_g at 2 beads per L_g) from two heights: one row each, the plot
     out = tmp_path / "coil"

@@ -1,5 +1,5 @@
 """The feed (protocols.make_feed): the prescribed beads k >= n_free move down the vertical line
-at u, y_k(t) = H + (k - n_hang + 1/2) b0 - u t, a bead is freed once y_k < H, so the clamp
+(each off it by its noise, < delta_x, which it keeps) at u, y_k(t) = H + (k - n_hang + 1/2) b0 - u t, a bead is freed once y_k < H, so the clamp
 stays at H (its lowest bead in [H - u dt, H + b0), dt the longest time step) and the fed length
 grows at u:
 fed_length(t) = (n_hang - 1/2) b0 + u t."""
@@ -28,6 +28,7 @@ def test_feed_grows_at_u_with_the_clamp_at_H(dim, integrator):
     model = coil_model(fed=3.0, beads_per_Lg=4, dim=dim)            # N = 14, b0 = 1, L_g = 4
     H, n_hang, b0, u = 6.0, 3, model.b0, model.u
     feed = make_feed(model, H, model.L, n_hang=n_hang, samples=8)
+    x0 = feed.positions[0]
     trace = Trace()
     sim = Simulation(model, feed, integrator=integrator, observers=[trace])
     sim.run()
@@ -40,7 +41,10 @@ def test_feed_grows_at_u_with_the_clamp_at_H(dim, integrator):
         assert n_free == min(n_hang + np.count_nonzero(y_k[n_hang:] < H), model.N - 2)
         held = k >= n_free
         np.testing.assert_allclose(x[held, 1], y_k[held], rtol=0, atol=1e-9)
-        assert np.all(x[held][:, [a for a in range(dim) if a != 1]] == 0.0)   # on the vertical line
+        lateral = [a for a in range(dim) if a != 1]
+        np.testing.assert_array_equal(x[held][:, lateral], x0[held][:, lateral])  # on their line,
+        assert np.all((x0[1:, lateral] >= 0.0) & (x0[1:, lateral] < model.delta_x))  # off it by
+                                                                     # the noise
         assert H - u * dt - 8 * u * sim.dt <= x[n_free, 1] < H + b0  # the clamp stays at H (to
                                                                      # the segments' rounding)
         assert np.all(v[held] == 0.0) and np.abs(v[:n_free]).max() > 0.0    # released beads are free

@@ -46,12 +46,21 @@ COLUMNS = ["kind", "H_over_Lg", "L_over_Lg", "R_over_Lg", "n_loops", "contact_ov
            "overlap_over_sigma", "steps", "wall_s", "R_sd_over_Lg", "steady_records"]
 
 
+NOISE_OVER_LG = 2.5e-5
+"""The feeder's imperfection delta_x / L_g (protocols.make_feed: each bead enters off the clamp
+line by up to this): the paper's 1e-4 b0 at 4 beads per L_g, held in L_g as the string is
+refined. The onset of coiling grows from it; without it, from the solver's round-off, and R
+then moved by 3% with the Newton tolerance (README "Coiling")."""
+
+
 def coil_model(fed: float = 20.0, L_g: float = 4.0, beads_per_Lg: int = 8, Q: float = 10.0,
                mu: float = 0.2, mu_k_ratio: float = 0.8, dim: int = 3,
-               k_ex_ratio: float = K_EX_RATIO, seed: int = 0, diameter_over_Lg: float = 0.0) -> Model:
+               k_ex_ratio: float = K_EX_RATIO, seed: int = 0, diameter_over_Lg: float = 0.0,
+               noise_over_Lg: float = NOISE_OVER_LG) -> Model:
     """A string of length fed L_g for a feed: L_g [2 b0], b0 = L_g / beads_per_Lg, the bending
-    stiffness from Q (EI = Q gamma' u L_g^3), EA = EA_OVER_EI EI / L_g^2, k_ex = k_ex_ratio k_b / b0^2.
-    Every length scales with L_g: R / L_g depends on Q, mu, beads_per_Lg and the ratios only."""
+    stiffness from Q (EI = Q gamma' u L_g^3), EA = EA_OVER_EI EI / L_g^2, k_ex = k_ex_ratio k_b / b0^2,
+    the noise delta_x = noise_over_Lg L_g. Every length scales with L_g: R / L_g depends on Q,
+    mu, beads_per_Lg and the ratios only."""
     b0 = L_g / beads_per_Lg
     N = int(round(fed * beads_per_Lg)) + 2
     gamma_per_length = 1.0 / B0_PAPER                   # paper_model holds the paper's drag per length
@@ -61,12 +70,18 @@ def coil_model(fed: float = 20.0, L_g: float = 4.0, beads_per_Lg: int = 8, Q: fl
     k_ex = k_ex_ratio * k_b * (B0_PAPER / b0) ** 3      # model k_ex b0^2 / k_b = k_ex_ratio
     return paper_model(N=N, length=(N - 2) * b0, dim=dim, mu=(mu,), mu_k_ratio=mu_k_ratio,
                        L_over_Lg=((N - 2) * b0 / L_g,), k_b=k_b, k_st=k_st, k_ex=k_ex, seed=seed,
-                       diameter=diameter_over_Lg * L_g)
+                       diameter=diameter_over_Lg * L_g, noise=noise_over_Lg * beads_per_Lg)
 
 
-STEP = 0.025
-"""The incremental solver's step u dt / b0 in the study: R within 0.6% of its value at half the
-step and 2% of AB2's at 4 beads per L_g (benchmarks/bench_coiling.py, README "Coiling")."""
+STEP_OVER_LG = 1.0 / 160.0
+"""The incremental solver's step u dt / L_g in the study (u dt / b0 = beads per L_g / 160): R
+within 1.5% from u dt = L_g / 40 to L_g / 320 at 4 beads per L_g (benchmarks/bench_coiling.py,
+README "Coiling")."""
+
+STUDY = {"beads_per_Lg": 6, "diameter_over_Lg": 0.25, "k_ex_ratio": 3.0}
+"""The study's string: 6 beads per L_g, its contact diameter held at L_g / 4, k_ex b0^2 = 3 k_b;
+a 40 L_g feed from H = 3 L_g then gives R within ~1% of its converged value in ~30 s on one
+core (README "Coiling", benchmarks/results/coiling_fixed_diameter.json)."""
 
 
 def _point_observers(point_dir) -> list:
@@ -82,17 +97,18 @@ def _point_observers(point_dir) -> list:
 
 
 def feed_run(H_over_Lg: float, fed: float = 20.0, samples: int = 100,
-             integrator: str = "incremental", dt: float | None = None, step: float = STEP,
+             integrator: str = "incremental", dt: float | None = None, step: float | None = None,
              progress: bool = False, point_dir=None, **model_options) -> dict:
     """One feed from H = H_over_Lg L_g to ``fed`` L_g: its steady coil (observers/coiling.py).
     dt: the time step of ab2 / the quantum of implicit (default theirs); step: u dt / b0 of
-    the incremental solver; point_dir: a run folder for its records (_point_observers)."""
+    the incremental solver (default u dt = STEP_OVER_LG L_g); point_dir: a run folder for its
+    records (_point_observers)."""
     model = coil_model(fed=fed, **model_options)
     L_g = float(model.L_g[0])
     coil = CoilingObserver()
     options = None
     if integrator == "incremental":
-        dt = step * model.b0 / model.u
+        dt = (STEP_OVER_LG * L_g if step is None else step * model.b0) / model.u
         options = {"dt": dt}
     sim = Simulation(model, make_feed(model, H_over_Lg * L_g, model.L, samples=samples),
                      integrator=integrator, dt=dt, observers=[coil, *_point_observers(point_dir)],
@@ -137,14 +153,14 @@ def _row(coil, r, kind, H_over_Lg, G, L_g, sim, wall) -> dict:
             "steady_records": steady["n"]}
 
 
-def coiling_study(out_dir, heights=(1.0, 2.0, 4.0), L_over_Lg=(), fed: float = 20.0,
+def coiling_study(out_dir, heights=(1.0, 2.0, 3.0, 4.0, 6.0), L_over_Lg=(), fed: float = 40.0,
                   push_N: int = 100, integrator: str = "incremental", dt: float | None = None,
-                  step: float = STEP,
+                  step: float | None = None,
                   samples: int = 100, progress: bool = False, parallel: dict | None = None,
                   **model_options) -> list[dict]:
     """Sweep the feeding height H / L_g (one feed each, to ``fed`` L_g; model_options go to
-    coil_model: L_g, beads_per_Lg, Q, mu, dim, diameter_over_Lg, ...) and L / L_g (one batched push of the
-    paper's 3D case with push_N beads), and write
+    coil_model: L_g, beads_per_Lg, Q, mu, dim, diameter_over_Lg, ..., by default STUDY's) and
+    L / L_g (one batched push of the paper's 3D case with push_N beads), and write
 
     out_dir/coiling.csv  one row per run: COLUMNS (R_over_Lg: the steady coil radius / L_g,
                          R_sd_over_Lg its loop-to-loop spread over steady_records records,
@@ -165,6 +181,7 @@ def coiling_study(out_dir, heights=(1.0, 2.0, 4.0), L_over_Lg=(), fed: float = 2
     Taichi does not spread one run over cores), with progress a line on stderr as each ends
     instead of the progress bars.
     """
+    model_options = {**STUDY, **model_options}
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     done = _finished_feeds(out, {"fed": fed, "samples": samples, "integrator": integrator, "dt": dt,
