@@ -78,34 +78,54 @@ def plan(quick: bool):
 
 
 def plot(runs, ref, path):
+    """R against the step, Q and the noise, each varied alone from the study's feed; the band is
+    the 6-beads-per-L_g ensemble's mean +- one run's sd (results/coiling_ensemble_bpl6_d0.25.json),
+    the line AB2 at 4 beads per L_g, the dotted line the finest ensemble (12 beads per L_g)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(1, 3, figsize=(13, 3.8), constrained_layout=True)
-    default = dict(passes=1, Q=10.0, noise_over_Lg=NOISE_OVER_LG)
-    picks = {"step": dict(default), "Q": dict(default, step=BPL / 160),
-             "noise": dict(passes=1, Q=10.0, step=BPL / 160)}
+    base = dict(passes=1, Q=10.0, noise_over_Lg=NOISE_OVER_LG, step_over_b0=BPL / 160)
 
-    def chosen(r, keep):
-        return all(np.isclose(r[{"step": "step_over_b0"}.get(k, k)], v) for k, v in keep.items())
+    def varied(key):
+        return sorted((r for r in runs if all(np.isclose(r[k], v) for k, v in base.items() if k != key)),
+                      key=lambda r: r[key])
 
-    panels = [(ax[0], picks["step"], lambda r: r["step_over_b0"] / BPL, "step $u\\,dt / L_g$"),
-              (ax[1], picks["Q"], lambda r: r["Q"], "$Q = mg/(\\gamma u)$"),
-              (ax[2], picks["noise"], lambda r: r["noise_over_Lg"], "feeder noise $\\delta_x / L_g$")]
-    for a, keep, key, label in panels:
-        rs = sorted((r for r in runs if chosen(r, keep)), key=key)
-        a.errorbar([key(r) for r in rs], [r["R_over_Lg"] for r in rs], yerr=[r["sd_over_Lg"] for r in rs],
-                   fmt="o-", capsize=3, label="incremental, 6 beads per $L_g$ (bars: loop-to-loop sd)")
+    ens = {b: _ensemble(b) for b in (BPL, 12)}
+    panels = [(ax[0], "step_over_b0", 1.0 / BPL, "step $u\\,dt / L_g$"),
+              (ax[1], "Q", 1.0, "$Q = mg/(\\gamma u)$"),
+              (ax[2], "noise_over_Lg", 1.0, "feeder noise $\\delta_x / L_g$")]
+    for a, key, scale, label in panels:
+        rs = varied(key)
+        a.plot([r[key] * scale for r in rs], [r["R_over_Lg"] for r in rs], "o-",
+               label=f"incremental, {BPL} beads per $L_g$, one run each")
+        if ens[BPL] is not None:
+            m, sd = ens[BPL]
+            a.axhspan(m - sd, m + sd, color="C0", alpha=0.15, label=f"{BPL} beads per $L_g$: ensemble mean +- one run's sd")
+        if ens[12] is not None:
+            a.axhline(ens[12][0], color="C2", ls=":", label="12 beads per $L_g$ (ensemble mean)")
         if ref is not None:
             a.axhline(ref["R_over_Lg"], color="k", lw=1, label="AB2, 4 beads per $L_g$")
         a.set_xscale("log")
+        a.minorticks_off()
+        a.set_xticks([r[key] * scale for r in rs], [f"{r[key] * scale:.3g}" for r in rs])
         a.set_xlabel(label)
         a.set_ylabel("steady coil radius $R/L_g$")
-    ax[0].legend(frameon=False, fontsize=8)
-    fig.suptitle("40 $L_g$ fed from H = 3 $L_g$, mu = 0.2, d = $L_g$/4: the steady coil radius")
+    ax[0].legend(frameon=False, fontsize=7)
+    fig.suptitle("40 $L_g$ fed from H = 3 $L_g$, mu = 0.2, d = $L_g$/4: the steady coil radius, "
+                 "one parameter varied at a time")
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+def _ensemble(beads_per_Lg):
+    """(mean, one run's sd) of R / L_g in results/coiling_ensemble_bpl<B>_d0.25.json, or None."""
+    path = OUT / f"coiling_ensemble_bpl{beads_per_Lg}_d0.25.json"
+    if not path.exists():
+        return None
+    d = json.loads(path.read_text())
+    return d["R_mean"], d["R_run_sd"]
 
 
 def ensemble(members: int, beads_per_Lg: int, diameter_over_Lg: float = 0.0) -> None:
@@ -149,6 +169,7 @@ def work_precision() -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
 
     def load(name):
         d = json.loads((OUT / name).read_text())
@@ -180,7 +201,10 @@ def work_precision() -> None:
     ax.axvline(30.0, color="k", lw=0.8, ls="--", label="30 s")
     ax.set_xscale("log")
     ax.set_yscale("log")
-    ax.set_xlabel("wall time of one 40 $L_g$ feed [s] (one core)")
+    ax.xaxis.set_major_formatter(matplotlib.ticker.ScalarFormatter())
+    ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+    ax.set_xlabel("wall time of one 40 $L_g$ feed [s] (median of the ensemble; one core each,\n"
+                  "two runs at a time on this 2-core machine: alone ~25% less)")
     ax.set_ylabel(f"$|R - R_{{ref}}| / R_{{ref}}$ ($R_{{ref}}$: {ref['beads_per_Lg']} beads per $L_g$)")
     ax.set_title("coil radius at H = 3 $L_g$, d = $L_g$/4: error against work\n(labels: beads per $L_g$; "
                  "bars: standard errors of the ensemble means)", fontsize=9)
@@ -209,9 +233,13 @@ def main():
                    "diameter / L_g held (default 0: b0)")
     p.add_argument("--work-precision", action="store_true", help="instead: the error in R against "
                    "wall time, from the ensembles already in results/ (no runs)")
+    p.add_argument("--plot", action="store_true", help="instead: draw coiling.png again from coiling.json")
     args = p.parse_args()
     if args.work_precision:
         return work_precision()
+    if args.plot:
+        saved = json.loads((OUT / "coiling.json").read_text())
+        return plot(saved["runs"], saved["ab2_reference"], OUT / "coiling.png")
     runtime.init()
     OUT.mkdir(exist_ok=True)
     if args.ensemble:

@@ -71,10 +71,18 @@ def _size(text: str) -> list[int]:
     return [int(w), int(h)]
 
 
-def _count(text: str) -> int:
-    if not text.isdigit() or int(text) < 1:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}")
+def _whole(text: str, low: int) -> int:
+    if not text.isdigit() or int(text) < low:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= {low}, got {text!r}")
     return int(text)
+
+
+def _count(text: str) -> int:
+    return _whole(text, 1)
+
+
+def _seed(text: str) -> int:
+    return _whole(text, 0)
 
 
 def _finite(text: str, low: float, inclusive: bool) -> float:
@@ -159,7 +167,7 @@ def cmd_study(args) -> int:
               if getattr(args, k) is not None}               # the rest: studies.coiling.STUDY
     rows = coiling_study(args.out, heights=args.heights, L_over_Lg=args.L_over_Lg or (),
                          fed=args.fed, samples=args.samples, integrator=args.integrator,
-                         step=args.step, Q=args.Q, mu=args.mu, parallel=_parallel(args),
+                         step=args.step, Q=args.Q, mu=args.mu, seed=args.seed, parallel=_parallel(args),
                          progress=not args.quiet and sys.stderr.isatty(), **string)
     for r in rows:
         print(f"{r['kind']}: H/L_g = {r['H_over_Lg']:.3g}, L/L_g = {r['L_over_Lg']:.3g}: "
@@ -426,6 +434,9 @@ def _study_parser(sub, fmt) -> None:
                     "(default 0.25; 0: one bond b0, so refining also thins the string)")
     st.add_argument("--Q", type=_positive, default=10.0,
                     help="Q = m g / (gamma u), weight-driven over feed speed (default 10)")
+    st.add_argument("--seed", type=_seed, default=0,
+                    help="seed of the feeder's noise (default 0): studies with other seeds give "
+                    "R's run-to-run spread")
     _executor_flags(st)
     st.add_argument("--arch", **ARCH)
     st.add_argument("--quiet", action="store_true", help="no progress bar")

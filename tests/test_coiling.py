@@ -169,3 +169,17 @@ def test_a_feed_scales_with_L_g():
     assert contacts[0] >= 2, "the tip never landed: the test does not exercise the substrate"
     assert contacts[0] == contacts[1]
     np.testing.assert_allclose(shapes[0], shapes[1], rtol=0, atol=1e-9)
+
+
+def test_the_feed_scene_is_the_studys_string():
+    # scenes/coil_3d_feed.toml spells out in Model units what the coiling study builds: its
+    # header's arithmetic (k_b = EI / b0^2 with EI = Q gamma' u L_g^3, ...) is checked here
+    from taichirod.runner import build_simulation
+    from taichirod.scene import load_scene
+    from taichirod.studies.coiling import STUDY, coil_model
+
+    scene = build_simulation(load_scene("scenes/coil_3d_feed.toml")).model
+    study = coil_model(fed=20.0, L_g=3.0, **STUDY)
+    for key in ("N", "b0", "k_b", "k_st", "k_ex", "diameter", "L", "delta_x", "gamma", "dim", "seed"):
+        assert getattr(scene, key) == pytest.approx(getattr(study, key), rel=1e-12), key
+    assert scene.mg == pytest.approx(study.mg, rel=1e-12)
