@@ -70,6 +70,10 @@ def main():
     print("wrote benchmarks/results/coiling_study.json and renders/coiling_study.png")
 
 
+VARIANTS = (("mu0", "x", "mu = 0"), ("mu1", "s", "mu = 1"), ("Q30", "^", "Q = 30"), ("Q100", "v", "Q = 100"))
+COLOURS = {"mu0": "C1", "mu1": "C2", "Q30": "C3", "Q100": "C4"}
+
+
 def plot(table, path):
     import matplotlib
     matplotlib.use("Agg")
@@ -79,21 +83,20 @@ def plot(table, path):
     coil = [r for r in table if r["R_over_Lg"] is not None]
     a.errorbar([r["H_over_Lg"] for r in coil], [r["R_over_Lg"] for r in coil],
                yerr=[r["R_error"] for r in coil], fmt="o-", capsize=3, label="mu = 0.2, Q = 10 (2 seeds)")
-    for name, marker, label in (("mu1", "s", "mu = 1"), ("Q30", "^", "Q = 30"), ("Q100", "v", "Q = 100")):
+    for name, marker, label in VARIANTS[1:]:
         pts = [(r["H_over_Lg"], r[name]["R_over_Lg"]) for r in table if name in r
                and np.isfinite(r[name]["R_over_Lg"])]
         if pts:
-            a.plot(*zip(*pts), marker, label=label)
+            a.plot(*zip(*pts), marker, color=COLOURS[name], label=label)
     a.set_xlabel("feeding height $H / L_g$")
     a.set_ylabel("steady coil radius $R / L_g$")
     a.set_title("coil radius at 40 $L_g$ fed (none where the loops stay < 2)", fontsize=9)
     a.legend(frameon=False, fontsize=8)
     b.plot([r["H_over_Lg"] for r in table], [r["n_loops"] for r in table], "o-", label="mu = 0.2, Q = 10")
-    for name, marker, label in (("mu0", "x", "mu = 0"), ("mu1", "s", "mu = 1"), ("Q30", "^", "Q = 30"),
-                                ("Q100", "v", "Q = 100")):
+    for name, marker, label in VARIANTS:
         pts = [(r["H_over_Lg"], r[name]["n_loops"]) for r in table if name in r]
         if pts:
-            b.plot(*zip(*pts), marker, label=label)
+            b.plot(*zip(*pts), marker, color=COLOURS[name], label=label)
     b.axhline(STEADY_LOOPS, color="k", lw=0.8, ls=":", label=f"steady from {STEADY_LOOPS} loops")
     b.set_xlabel("feeding height $H / L_g$")
     b.set_ylabel("loops at 40 $L_g$ fed")
