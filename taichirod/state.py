@@ -56,7 +56,8 @@ class State:
     def extent(self, r):
         """The beads in the model: 0 .. n_free + 1, the free ones and the clamp pair (all N
         where every bead is free). A feed's beads beyond are its store, the string not yet fed:
-        they move on with the clamp, straight and at rest length, and enter no force term."""
+        they move on with the clamp, rigidly (straight but for the feeder's noise), and enter no
+        force term and no Newton row."""
         return ti.min(self.n_free[r] + 2, self.model.N)
 
     @ti.func

@@ -74,14 +74,14 @@ def coil_model(fed: float = 20.0, L_g: float = 4.0, beads_per_Lg: int = 8, Q: fl
 
 
 STEP_OVER_LG = 1.0 / 160.0
-"""The incremental solver's step u dt / L_g in the study (u dt / b0 = beads per L_g / 160): R
-within 1.5% from u dt = L_g / 40 to L_g / 320 at 4 beads per L_g (benchmarks/bench_coiling.py,
-README "Coiling")."""
+"""The incremental solver's step u dt / L_g in the study (u dt / b0 = beads per L_g / 160): from
+u dt = L_g / 40 to L_g / 320 R stays within one run's spread at 6 beads per L_g
+(benchmarks/results/coiling.json, README "Coiling")."""
 
 STUDY = {"beads_per_Lg": 6, "diameter_over_Lg": 0.25, "k_ex_ratio": 3.0}
 """The study's string: 6 beads per L_g, its contact diameter held at L_g / 4, k_ex b0^2 = 3 k_b;
-a 40 L_g feed from H = 3 L_g then gives R within ~1% of its converged value in ~30 s on one
-core (README "Coiling", benchmarks/results/coiling_fixed_diameter.json)."""
+a 40 L_g feed from H = 3 L_g then gives R 0.9% below its converged value in 24 s on one core
+(README "Coiling", benchmarks/results/coiling_work_precision.json)."""
 
 
 def _point_observers(point_dir) -> list:
