@@ -43,6 +43,7 @@ def main() -> None:
         phase = timed(lambda: push_sweep(mu, eps_max=eps_max, d_eps=d_eps, parallel=parallel))
         folder = Path(tempfile.mkdtemp())
         coil = timed(lambda: coiling_study(folder, heights=heights, fed=10.0, beads_per_Lg=4,
+                                           diameter_over_Lg=0.0, k_ex_ratio=1.0,   # as measured
                                            samples=20, parallel=parallel))
         shutil.rmtree(folder)
         out["wall_s"][name] = {"phase_diagram": phase, "coiling": coil}
