@@ -92,7 +92,7 @@ def plot(runs, ref, path):
         return sorted((r for r in runs if all(np.isclose(r[k], v) for k, v in base.items() if k != key)),
                       key=lambda r: r[key])
 
-    ens = {b: _ensemble(b) for b in (BPL, 12)}
+    ens = {b: _ensemble(f"coiling_ensemble_bpl{b}_d{D:g}.json") for b in (BPL, 12)}
     panels = [(ax[0], "step_over_b0", 1.0 / BPL, "step $u\\,dt / L_g$"),
               (ax[1], "Q", 1.0, "$Q = mg/(\\gamma u)$"),
               (ax[2], "noise_over_Lg", 1.0, "feeder noise $\\delta_x / L_g$")]
@@ -101,10 +101,10 @@ def plot(runs, ref, path):
         a.plot([r[key] * scale for r in rs], [r["R_over_Lg"] for r in rs], "o-",
                label=f"incremental, {BPL} beads per $L_g$, one run each")
         if ens[BPL] is not None:
-            m, sd = ens[BPL]
+            m, sd = ens[BPL]["R"], ens[BPL]["run_sd"]
             a.axhspan(m - sd, m + sd, color="C0", alpha=0.15, label=f"{BPL} beads per $L_g$: ensemble mean +- one run's sd")
         if ens[12] is not None:
-            a.axhline(ens[12][0], color="C2", ls=":", label="12 beads per $L_g$ (ensemble mean)")
+            a.axhline(ens[12]["R"], color="C2", ls=":", label="12 beads per $L_g$ (ensemble mean)")
         if ref is not None:
             a.axhline(ref["R_over_Lg"], color="k", lw=1, label="AB2, 4 beads per $L_g$")
         a.set_xscale("log")
@@ -119,20 +119,23 @@ def plot(runs, ref, path):
     plt.close(fig)
 
 
-def _ensemble(beads_per_Lg):
-    """(mean, one run's sd) of R / L_g in results/coiling_ensemble_bpl<B>_d0.25.json, or None."""
-    path = OUT / f"coiling_ensemble_bpl{beads_per_Lg}_d0.25.json"
-    if not path.exists():
+def _ensemble(name):
+    """An ensemble file of results/ summarised: R / L_g's mean, standard error and one run's sd,
+    the members, the median wall and stepping times of one run, the mean loops; None if absent."""
+    if not (OUT / name).exists():
         return None
-    d = json.loads(path.read_text())
-    return d["R_mean"], d["R_run_sd"]
+    runs = json.loads((OUT / name).read_text())["runs"]
+    R = np.array([r["R_over_Lg"] for r in runs])
+    return {"R": R.mean(), "sem": R.std(ddof=1) / np.sqrt(len(R)), "run_sd": R.std(ddof=1),
+            "members": len(R), "wall_s": float(np.median([r["wall_s"] for r in runs])),
+            "stepping_s": float(np.median([r["stepping_s"] for r in runs])),
+            "loops": float(np.mean([r["n_loops"] for r in runs]))}
 
 
 def ensemble(members: int, beads_per_Lg: int, diameter_over_Lg: float = 0.0) -> None:
     """The same feed, its step u dt = L_g / 160 stretched by 2% per member (member k: (1 + 0.02 k),
     seed k): R's run-to-run spread, the error bar of one run's R, and the ensemble mean with its
-    standard error. (The seed alone changes nothing: the initial noise, on the 2 hanging beads,
-    has decayed before the string lands.) diameter_over_Lg: as in feed()."""
+    standard error; the seed draws the feeder's noise. diameter_over_Lg: as in feed()."""
     runs = []
     tag = f"_d{diameter_over_Lg:g}" if diameter_over_Lg else ""
     path = OUT / f"coiling_ensemble_bpl{beads_per_Lg}{tag}.json"
@@ -171,15 +174,7 @@ def work_precision() -> None:
     import matplotlib.pyplot as plt
     import matplotlib.ticker
 
-    def load(name):
-        d = json.loads((OUT / name).read_text())
-        R = np.array([r["R_over_Lg"] for r in d["runs"]])
-        return {"R": R.mean(), "sem": R.std(ddof=1) / np.sqrt(len(R)), "run_sd": R.std(ddof=1),
-                "members": len(R), "wall_s": float(np.median([r["wall_s"] for r in d["runs"]])),
-                "stepping_s": float(np.median([r["stepping_s"] for r in d["runs"]])),
-                "loops": float(np.mean([r["n_loops"] for r in d["runs"]]))}
-
-    rows = [{"solver": solver, "beads_per_Lg": b, **load(name)} for solver, b, name in WORK_PRECISION
+    rows = [{"solver": solver, "beads_per_Lg": b, **_ensemble(name)} for solver, b, name in WORK_PRECISION
             if (OUT / name).exists()]
     ref = max((r for r in rows if r["solver"] == "incremental"), key=lambda r: r["beads_per_Lg"])
     ab2 = json.loads(AB2.read_text())
