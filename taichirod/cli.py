@@ -422,7 +422,7 @@ def _study_parser(sub, fmt) -> None:
     st.add_argument("--beads-per-Lg", type=_count, help="resolution (default 6)")
     st.add_argument("--mu", type=_nonnegative, default=0.2, help="static friction (default 0.2)")
     st.add_argument("--k-ex-ratio", dest="k_ex_ratio", type=_positive,
-                    help="contact stiffness k_ex b0^2 / k_b (default 3; the coiling scenes have 1: "
+                    help="contact stiffness k_ex b0^2 / k_b (default 3, as coil_3d_feed; coil_3d has 1: "
                     "stiffer contacts overlap less and shorten the AB2 step)")
     st.add_argument("--samples", type=_count, default=100, help="recorded instants per run (default 100)")
     st.add_argument("--integrator", choices=sorted(INTEGRATORS), default="incremental",
