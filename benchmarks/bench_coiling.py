@@ -12,6 +12,7 @@ loop-to-loop spread (observers/coiling.steady_coil). Writes benchmarks/results/c
     python benchmarks/bench_coiling.py [--quick] [--ab2]
     python benchmarks/bench_coiling.py --ensemble 6 [--beads-per-Lg 4] [--diameter-over-Lg 0.25]   # run-to-run spread
     python benchmarks/bench_coiling.py --work-precision   # error in R against wall time, from the ensembles
+    python benchmarks/bench_coiling.py --long 100   # one feed to 100 L_g: does the coil become steady? (~11 min)
 """
 from __future__ import annotations
 
@@ -54,7 +55,7 @@ def feed(integrator="incremental", beads_per_Lg=4, step=0.025, drag=1.0, passes=
     return {"integrator": integrator, "beads_per_Lg": beads_per_Lg, "fed_over_Lg": fed,
             "step_over_b0": step if integrator == "incremental" else None,
             "Q": 10.0 / drag if drag > 0 else float("inf"), "passes": passes, "seed": seed,
-            "diameter_over_Lg": 2.0 * model.sigma / L_g, "noise_over_Lg": noise_over_Lg,
+            "diameter_over_Lg": 2.0 * model.sigma / L_g, "noise_over_Lg": noise_over_Lg, "L_g": L_g,
             "R_over_Lg": s["R"] / L_g, "sd_over_Lg": s["sd"] / L_g, "steady_records": s["n"],
             "n_loops": coil.rows[-1]["n_loops"], "contact_over_Lg": coil.rows[-1]["contact_length"] / L_g,
             "steps": sim.state.steps, "wall_s": wall, "stepping_s": sim.wall_s,
@@ -217,6 +218,21 @@ def work_precision() -> None:
     print(f"wrote {OUT / 'coiling_work_precision.json'} and {OUT / 'coiling_work_precision.png'}")
 
 
+def long_feed(fed: float) -> None:
+    """The study's feed (6 beads per L_g, H = 3 L_g) to ``fed`` L_g: its records (fed length,
+    loops, the newest loop's radius, contact length, all in L_g) in results/coiling_long_feed.json."""
+    r = feed(beads_per_Lg=BPL, step=BPL / 160, fed=fed, diameter_over_Lg=D)
+    L_g = r["L_g"]
+    rows = [{"fed_over_Lg": x["fed_length"] / L_g, "n_loops": x["n_loops"], "R_over_Lg": x["coil_radius"] / L_g,
+             "contact_over_Lg": x["contact_length"] / L_g} for x in r["rows"]]
+    out = {k: v for k, v in r.items() if k != "rows"} | {"records": rows}
+    (OUT / "coiling_long_feed.json").write_text(json.dumps(out, default=float, indent=1))
+    for x in rows[::2]:
+        print(f"fed {x['fed_over_Lg']:6.1f} L_g: loops {x['n_loops']:5.2f}, newest loop R {x['R_over_Lg']:6.3f} L_g, "
+              f"contact {x['contact_over_Lg']:5.1f} L_g")
+    print(f"{r['wall_s']:.0f} s; wrote {OUT / 'coiling_long_feed.json'}")
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--quick", action="store_true", help="two 12 L_g feeds (a check of the script)")
@@ -229,6 +245,8 @@ def main():
     p.add_argument("--work-precision", action="store_true", help="instead: the error in R against "
                    "wall time, from the ensembles already in results/ (no runs)")
     p.add_argument("--plot", action="store_true", help="instead: draw coiling.png again from coiling.json")
+    p.add_argument("--long", type=float, default=0.0, metavar="FED", help="instead: one feed of the "
+                   "study's string to FED L_g, its records kept")
     args = p.parse_args()
     if args.work_precision:
         return work_precision()
@@ -237,6 +255,8 @@ def main():
         return plot(saved["runs"], saved["ab2_reference"], OUT / "coiling.png")
     runtime.init()
     OUT.mkdir(exist_ok=True)
+    if args.long:
+        return long_feed(args.long)
     if args.ensemble:
         return ensemble(args.ensemble, args.beads_per_Lg, args.diameter_over_Lg)
     ref = json.loads(AB2.read_text()) if AB2.exists() and not args.quick else None
