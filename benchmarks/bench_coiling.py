@@ -27,12 +27,12 @@ from taichirod import runtime
 from taichirod.observers.coiling import CoilingObserver, steady_coil
 from taichirod.protocols import make_feed
 from taichirod.simulation import Simulation
-from taichirod.studies.coiling import NOISE_OVER_LG, coil_model
+from taichirod.studies.coiling import NOISE_OVER_LG, STUDY, coil_model
 
 HERE = Path(__file__).parent
 AB2 = HERE / "data" / "coiling_ab2_bpl4.json"
 OUT = HERE / "results"
-H, FED, SAMPLES, K_EX = 3.0, 40.0, 50, 3.0
+H, FED, SAMPLES, K_EX = 3.0, 40.0, 50, STUDY["k_ex_ratio"]
 
 
 def feed(integrator="incremental", beads_per_Lg=4, step=0.025, drag=1.0, passes=1, fed=FED, seed=0,
@@ -62,7 +62,7 @@ def feed(integrator="incremental", beads_per_Lg=4, step=0.025, drag=1.0, passes=
             "rows": coil.rows}
 
 
-BPL, D = 6, 0.25
+BPL, D = STUDY["beads_per_Lg"], STUDY["diameter_over_Lg"]
 """The study's string (studies.coiling.STUDY): 6 beads per L_g, contact diameter L_g / 4."""
 
 

@@ -4,7 +4,7 @@ the study's defaults (studies.coiling.STUDY: 6 beads per L_g, d = L_g / 4, u dt 
 
 Each set is one `taichirod study coiling` run in OUT/<name>/ (a rerun skips the feeds it finds
 there). The error bar of R is the two seeds' spread (their sd) added to the resolution error
-measured at H = 3 L_g (6 beads per L_g is 0.9% below the converged R: README "Coiling"),
+measured at H = 3 L_g (results/coiling_work_precision.json: 0.9% at 6 beads per L_g),
 taken as the same fraction at every H. Writes benchmarks/results/coiling_study.json and
 renders/coiling_study.png, and prints the table (~10 minutes on two cores).
 
@@ -20,14 +20,18 @@ from pathlib import Path
 import numpy as np
 
 from taichirod.observers.coiling import STEADY_LOOPS
-from taichirod.studies.coiling import coiling_study
+from taichirod.studies.coiling import STUDY, coiling_study
 
 HERE = Path(__file__).parent
 HEIGHTS = (0.75, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0, 10.0)
 FEW = (1.0, 3.0, 6.0)
-RESOLUTION_ERROR = 0.009
-"""R at 6 beads per L_g against the converged R at H = 3 L_g (benchmarks/results/
-coiling_work_precision.json): its bias, added to the seeds' spread in the error bar."""
+def resolution_error() -> float:
+    """|R - R_ref| / R_ref of the study's resolution at H = 3 L_g (benchmarks/results/
+    coiling_work_precision.json, from bench_coiling.py --work-precision): its bias, added to the
+    seeds' spread in the error bar."""
+    rows = json.loads((HERE / "results" / "coiling_work_precision.json").read_text())["rows"]
+    return next(r["error"] for r in rows if r["solver"] == "incremental"
+                and r["beads_per_Lg"] == STUDY["beads_per_Lg"])
 BASE = dict(Q=10.0, mu=0.2, seed=0)
 """What `taichirod study coiling` passes by default, so that a set run from the command line
 (with --heights, --seed, --mu or --Q only) is found and skipped."""
@@ -43,6 +47,7 @@ def main():
     args = p.parse_args()
     runs = {name: coiling_study(Path(args.out) / name, fed=40.0, parallel={"jobs": args.jobs}, **kw)
             for name, kw in SETS.items()}
+    bias = resolution_error()
     table = []
     for h in HEIGHTS:
         pair = [next(r for r in runs[f"H_seed{k}"] if r["H_over_Lg"] == h) for k in (0, 1)]
@@ -50,7 +55,7 @@ def main():
         loops = np.array([r["n_loops"] for r in pair])
         steady = bool(np.all(np.isfinite(R)))
         row = {"H_over_Lg": h, "R_over_Lg": float(R.mean()) if steady else None,
-               "R_error": float(R.std(ddof=1) + RESOLUTION_ERROR * R.mean()) if steady else None,
+               "R_error": float(R.std(ddof=1) + bias * R.mean()) if steady else None,
                "seeds": R.tolist(), "n_loops": float(loops.mean()),
                "contact_over_Lg": float(np.mean([r["contact_over_Lg"] for r in pair])),
                "loop_sd_over_Lg": float(np.mean([r["R_sd_over_Lg"] for r in pair])) if steady else None}

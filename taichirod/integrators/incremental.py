@@ -161,10 +161,11 @@ class IncrementalMinimisation(BackwardEuler):
         done, it, last = 0, 0, 0.0
         while it < MAX_NEWTON and done == 0:
             it += 1
-            fresh = 0
-            if (self.stale[r] or self.shift[r] > 0.0 or self.factored_dt[r] != dt
-                    or self.factored_n[r] != n_free[r] or self._contacts_changed(r)):
-                fresh = 1
+            fresh = ti.cast(self.stale[r] or self.shift[r] > 0.0 or self.factored_dt[r] != dt
+                            or self.factored_n[r] != n_free[r], ti.i32)
+            if fresh == 0:                                 # (the pairs are collected afresh anyway)
+                fresh = self._contacts_changed(r)
+            if fresh:
                 self.counts[r, Count.HESSIANS] += 1
                 self._hessian(r, dt)                       # (its contact columns use b)
                 while self.negative[r] > 0:                # indefinite: shift until it is not
