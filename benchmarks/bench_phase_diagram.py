@@ -16,13 +16,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from taichirod import theory  # noqa: E402
 from taichirod.model import paper_model  # noqa: E402
 from taichirod.studies import phase_diagram  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 REFERENCE = sorted((ROOT / "benchmarks" / "data").glob("phase_ab2_*.csv"))
-MARK = {"P": ("^", "tab:green"), "PS": ("o", "tab:orange"), "CS": ("s", "tab:blue")}
 
 
 def cells(path, L=1.0):
@@ -61,27 +59,18 @@ def main():
 
 
 def plot(fast, ref):
-    fig, ax = plt.subplots(figsize=(8.0, 4.8))
-    for state, (m, c) in MARK.items():
-        pts = np.array([k for k, r in fast.items() if r["state"] == state])
-        if len(pts):
-            ax.scatter(pts[:, 1], pts[:, 0], marker=m, s=14, color=c, label=f"{state} (implicit)")
+    """The study's diagram (phase_diagram.draw), the AB2 reference's states ringed over it."""
+    fig, ax = plt.subplots(figsize=(9.0, 4.8), constrained_layout=True)
+    phase_diagram.draw(ax, [{"mu": k[0], "eps_y": k[1], "state": r["state"]} for k, r in fast.items()],
+                       "Push phase diagram, N = 30 (paper Fig. 2): implicit, AB2 ringed")
+    for state, (m, _) in phase_diagram.MARK.items():
         pts = np.array([k for k, r in ref.items() if r["state"] == state])
         if len(pts):
             ax.scatter(pts[:, 1], pts[:, 0], marker=m, s=70, facecolors="none", edgecolors="k",
                        linewidths=0.8)
     ax.scatter([], [], marker="o", s=70, facecolors="none", edgecolors="k", label="AB2 reference")
-    eps = np.linspace(1e-3, theory.eps_areal_contact() * 0.999, 200)
-    ax.plot(eps, theory.mu_c_curve(eps), "k-", label="exact elastica $\\mu_c$")
-    ax.plot(eps, theory.linear_mu_c(eps), "k--", label="$0.4451\\sqrt{\\epsilon_y}$")
-    ax.axvline(theory.EPS_MAX_SEMICIRCLE, color="gray", lw=0.8, ls=":", label="$1-2/\\pi$")
-    ax.set_xlabel("$\\epsilon_y$ (nominal clamp strain)")
-    ax.set_ylabel("$\\mu$")
     ax.set_xlim(0, 0.72)
-    ax.set_ylim(0, 1.05)
-    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
-    ax.set_title("Push phase diagram, N = 30 (paper Fig. 2)")
-    fig.tight_layout()
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.savefig(ROOT / "renders" / "phase_push.png", dpi=120)
 
 

@@ -129,13 +129,16 @@ FIGURES = {
     "gravity": ("L / L_g from 0 to 20 at mu = 0.2, N = 100, pushed to eps_y = 0.5 in 2D, 3D and "
                 "continuously: where the strip slips, folds and loops (Fig. 4(f))",
                 "taichirod.studies.gravity:gravity"),
+    "kinetic-friction": ("the push phase diagram with static friction only below a speed v_th: none, "
+                         "delta_x / delta_t and 0.01 delta_x / delta_t (the SM's kinetic friction figure)",
+                         "taichirod.studies.kinetic_friction:kinetic_friction"),
     "discretization": ("the pinned state's shape and force errors against N = 10 .. 240, paper and "
                        "second-order clamp, with the fitted slopes (the SM's bond-length figure)",
                        "taichirod.studies.discretization:discretization"),
 }
 """study NAME -> (help, module:function(out, quick, progress, **options) -> summary dict)."""
 
-PARALLEL_FIGURES = ("phase-diagram", "force-strain")
+PARALLEL_FIGURES = ("phase-diagram", "force-strain", "kinetic-friction")
 """The figures whose batch over mu is cut into tasks for the executor (--executor, --jobs)."""
 
 STUDY_HELP = """taichirod study NAME [--out DIR] [--quick]: regenerate a result of the paper, as

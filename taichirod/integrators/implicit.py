@@ -7,7 +7,10 @@ self-contact pairs, far off the band, as rank-one terms by the Woodbury identity
 (contact_jacobian.py). Friction (SM Eq. 9) is an active set at the new state: a
 stuck bead keeps its in-plane position while |T~| <= mu N, a slipping one feels
 -mu_k N T~/|T~| while |T~| > mu N (its direction T~/|T~| taken at the end of the step
-before: in 3D one step late); the step is re-solved until the set is consistent. Where
+before: in 3D one step late); the step is re-solved until the set is consistent. With a
+velocity threshold (substrate.v_th, SM "On the modeling of kinetic friction") a bead may stick
+only while its in-plane speed over the step is below v_th (AB2's rule, the last step's speed,
+in the limit dt -> 0). Where
 neither holds (stuck, |T~| > mu N; slipping, |T~| <= mu N: the explicit rule chatters), the
 bead slides on the threshold, |T~| = mu N, the limit of that chatter (a Filippov sliding mode,
 along the direction of T~ where it entered it), for the rest of the step (after a rejected
@@ -74,8 +77,6 @@ class BackwardEuler:
 
     def __init__(self, model, state, tol: float = 1e-5, dt_init: float | None = None,
                  dt_cap: float | None = None, max_newton: int = 12):
-        if model.terms.v_th:
-            raise ValueError("substrate.v_th: the implicit integrator has no velocity threshold; use ab2")
         self.model, self.state = model, state
         R, N, D = model.R, model.N, model.dim
         terms = build_terms(model, state)
@@ -342,12 +343,17 @@ class BackwardEuler:
         x, mode, n_free = ti.static(self.state.x, self.mode, self.state.n_free)
         eps, sig, y_c, gamma = ti.static(self.model.eps_LJ, self.model.sigma, self.model.y_c,
                                           self.model.gamma)
+        use_v_th, v_th = ti.static(self.model.terms.v_th, self.model.v_th)
         self._save_internal(r)
         changed = 0
         for i in range(n_free[r]):
             t = tangential(self.f_int[r, i])               # T~
             t_mag = t.norm()
             y = x[r, i][1]
+            v = tangential(x[r, i] - self.xn[r, i]) / dt   # in-plane speed over the step
+            slow = True                                    # it may stick
+            if ti.static(use_v_th):
+                slow = v.norm() < v_th
             old = mode[r, i]
             new = FREE
             if y < y_c and old == THRESHOLD and self.visited[r, i] & ENTERED:
@@ -358,17 +364,17 @@ class BackwardEuler:
                 new = old
                 if old == FREE:
                     new = STICK
-                    if t_mag > mu_n:
+                    if t_mag > mu_n or not slow:
                         new = SLIP
                 elif old == STICK and t_mag > mu_n + slack:
                     new = SLIP
-                elif old == SLIP and t_mag <= mu_n - slack:
+                elif old == SLIP and t_mag <= mu_n - slack and slow:
                     new = STICK
                 elif old == THRESHOLD:
-                    v = (x[r, i] - self.xn[r, i]) / dt
-                    v[1] = 0.0
                     fr = gamma * v - t                     # the friction force it needed
-                    if v.dot(self.slip_dir[r, i]) < -SET_TOL:
+                    if not slow:
+                        new = SLIP                         # too fast to hold on mu N
+                    elif v.dot(self.slip_dir[r, i]) < -SET_TOL:
                         new = STICK                        # it would move backwards
                     elif fr.norm() < self.state.mu_k[r] * lj_normal(y, eps, sig):
                         new = SLIP                         # kinetic friction is enough
@@ -419,12 +425,16 @@ class BackwardEuler:
         asks for a finite jump however short the step, and the step size would collapse."""
         x, mode = ti.static(self.state.x, self.mode)
         eps, sig = ti.static(self.model.eps_LJ, self.model.sigma)
+        use_v_th, v_th = ti.static(self.model.terms.v_th, self.model.v_th)
         self._save_internal(r)
         for i in range(self.state.n_free[r]):
             if mode[r, i] == THRESHOLD:
                 t = tangential(self.f_int[r, i])
                 n_i = lj_normal(x[r, i][1], eps, sig)
-                _, m = coulomb(t, n_i, self.state.mu[r], self.state.mu_k[r], True)
+                slow = True
+                if ti.static(use_v_th):
+                    slow = tangential(self.state.v[r, i]).norm() < v_th
+                _, m = coulomb(t, n_i, self.state.mu[r], self.state.mu_k[r], slow)
                 mode[r, i] = m
                 if m == SLIP:
                     self.slip_dir[r, i] = t / ti.max(t.norm(), 1e-300)

@@ -52,6 +52,9 @@ class IncrementalMinimisation(BackwardEuler):
         """dt: the step [2 b0 / u] (default u dt = INCREMENT b0); drag: the factor on gamma
         (0: quasi-static); eps: the creep length, a fraction of b0; passes: minimisations per
         step while the friction coefficients change (1: they follow SM Eq. 9 one step late)."""
+        if model.terms.v_th:
+            raise ValueError("substrate.v_th: the incremental integrator has no velocity threshold "
+                             "(its friction is rate-independent); use implicit or ab2")
         if not (drag >= 0.0 and math.isfinite(drag)):
             raise ValueError(f"integrator.drag: must be a finite number >= 0, got {drag}")
         if not (eps > 0.0 and math.isfinite(eps)):

@@ -61,6 +61,15 @@ def plot(cells, protocol, path) -> None:
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(9.0, 4.8), constrained_layout=True)
+    draw(ax, cells, f"{protocol} protocol" + (" (the records on the way back)" if protocol == "pull" else ""))
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def draw(ax, cells, title: str) -> None:
+    """The cells' states on ax, with the exact elastica's boundary, its linear limit, the
+    areal-contact strains and the experimental points."""
     for state, (m, c) in MARK.items():
         sel = [r for r in cells if r["state"] == state]
         ax.scatter([r["eps_y"] for r in sel], [r["mu"] for r in sel], marker=m, s=18, color=c,
@@ -77,7 +86,4 @@ def plot(cells, protocol, path) -> None:
     ax.set_xlabel(r"$\epsilon_y$")
     ax.set_ylabel(r"$\mu$")
     ax.set_ylim(0, 1.05)
-    ax.set_title(f"{protocol} protocol" + (" (the records on the way back)" if protocol == "pull" else ""))
-    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    ax.set_title(title)
