@@ -190,10 +190,20 @@ def _summary_line(out, s: dict) -> str:
             f"(+{s['compile_s']:.1f} s compile), {s['label']}, {states}{note}")
 
 
+def _sweep(fn, *args, **options) -> dict:
+    """A sweep over the executor (sweep.py); interrupted, it says how to go on."""
+    try:
+        return fn(*args, **options)
+    except KeyboardInterrupt:
+        out = args[-1]
+        raise KeyboardInterrupt(f"the finished slices are kept in {out}/tasks: go on with "
+                                f"taichirod run --resume {out}") from None
+
+
 def cmd_run(args) -> int:
     from .runner import resume_run, run_scene
     from .simulation import Interrupted
-    from .sweep import n_rods, run_sweep
+    from .sweep import is_sweep, n_rods, resume_sweep, run_sweep
     if (args.scene is None) == (args.resume is None):
         raise ValueError("give a scene file, or --resume DIR (not both)")
     if args.resume is not None:
@@ -208,10 +218,12 @@ def cmd_run(args) -> int:
             raise SceneError(f"{_scene_name(args)}: output.dir: give --out DIR or output.dir")
     parallel = _parallel(args)
     try:
-        if args.resume is not None:
+        if args.resume is not None and is_sweep(out):
+            s = _sweep(resume_sweep, out, progress=not args.quiet, **(parallel or {"jobs": 1}))
+        elif args.resume is not None:
             s = resume_run(out, progress=not args.quiet)
         elif parallel and n_rods(scene) > 1 and not args.checkpoint_every:
-            s = run_sweep(scene, out, overwrite=args.overwrite, progress=not args.quiet, **parallel)
+            s = _sweep(run_sweep, scene, out, overwrite=args.overwrite, progress=not args.quiet, **parallel)
         else:
             s = run_scene(scene, out, progress=scene.output.progress and not args.quiet,
                           overwrite=args.overwrite, checkpoint_every=args.checkpoint_every)
@@ -465,8 +477,9 @@ def main(argv=None) -> int:
         return 3
     except OSError as e:
         print(f"taichirod: {e}", file=sys.stderr)
-    except KeyboardInterrupt:
-        print("taichirod: interrupted; the files written so far are kept", file=sys.stderr)
+    except KeyboardInterrupt as e:
+        print(f"taichirod: interrupted; {e.args[0] if e.args else 'the files written so far are kept'}",
+              file=sys.stderr)
         return 130
     return 2
 

@@ -8,8 +8,9 @@ dask   dask.distributed (pip install -e ".[dask]"): a LocalCluster of ``jobs`` s
        worker processes, or the cluster of the scheduler at ``scheduler``; a task whose worker
        dies is rerun by the scheduler.
 
-``run_tasks`` returns the results in task order and the keys of the tasks that were run more
-than once (a worker died under them), which the callers record in summary.json.
+``run_tasks`` returns the results in task order, the keys of the tasks that were run more
+than once (a worker died under them) and those taken from the store (finished before an
+interruption), which the callers record in summary.json.
 """
 from __future__ import annotations
 
@@ -17,6 +18,8 @@ import hashlib
 import json
 import multiprocessing
 import os
+import signal
+import sys
 from collections import Counter
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
@@ -56,7 +59,7 @@ def run_tasks(fn, tasks: list[tuple[str, tuple]], executor: str = "local", jobs:
     (its worker died) is known. store: a folder in which each result is written (JSON,
     atomically) as its task ends, with the digest of its arguments, and from which a task of the
     same key and arguments is taken instead of run again (a study interrupted and started
-    again). Returns ([result per task], [keys run more than once])."""
+    again). Returns ([result per task], [keys run more than once], [keys taken from the store])."""
     if executor not in EXECUTORS:
         raise ValueError(f"--executor: must be one of {EXECUTORS}, got {executor!r}")
     jobs = jobs or cores()
@@ -78,6 +81,7 @@ def run_tasks(fn, tasks: list[tuple[str, tuple]], executor: str = "local", jobs:
             saved = json.loads(path.read_text()) if path.exists() else {}
             if saved.get("digest") == digests[key]:
                 results[key] = saved["result"]
+    reused = [key for key, _ in tasks if key in results]
     todo = [t for t in tasks if t[0] not in results]
     if executor == "dask" and todo:
         _dask(fn, todo, jobs, scheduler, marks_s, done)
@@ -87,12 +91,18 @@ def run_tasks(fn, tasks: list[tuple[str, tuple]], executor: str = "local", jobs:
     else:
         _local(fn, todo, jobs, marks_s, done, results)
     tries = Counter(p.name.rsplit(".", 1)[0] for p in Path(marks).glob("*.*")) if marks else Counter()
-    return [results[key] for key, _ in tasks], sorted(k for k, n in tries.items() if n > 1)
+    return [results[key] for key, _ in tasks], sorted(k for k, n in tries.items() if n > 1), reused
 
 
 def _digest(args) -> str:
     """A digest of a task's arguments (their repr: numbers, strings, tuples, dicts)."""
     return hashlib.sha256(repr(args).encode()).hexdigest()
+
+
+def _quiet_interrupt() -> None:
+    """A local worker's start: Ctrl-C (SIGINT to the terminal's process group) ends an idle
+    worker without a traceback; a running simulation handles it itself (simulation.py)."""
+    signal.signal(signal.SIGINT, lambda *_: sys.exit(130))
 
 
 def _local(fn, tasks, jobs, marks, done, results) -> None:
@@ -102,7 +112,8 @@ def _local(fn, tasks, jobs, marks, done, results) -> None:
         if not todo:
             return
         try:
-            with ProcessPoolExecutor(min(jobs, len(todo)), mp_context=context) as pool:
+            with ProcessPoolExecutor(min(jobs, len(todo)), mp_context=context,
+                                     initializer=_quiet_interrupt) as pool:
                 futures = {pool.submit(_run, fn, t, marks): t[0] for t in todo}
                 for f in as_completed(futures):
                     done(futures[f], f.result())

@@ -6,12 +6,18 @@ frames/rodNNN/, which each slice names by the rods' numbers in the batch) and su
 
 Rods of a batch never interact and each keeps its own step, so a slice of it gives its rods'
 numbers bit for bit (tests/test_executor.py).
+
+A sweep that is interrupted keeps DIR/tasks/: the scene and its slices (sweep.json), each
+finished slice's folder and its summary (done/); ``taichirod run --resume DIR`` runs the
+unfinished slices only (from their start) and merges, as if it had not stopped.
 """
 from __future__ import annotations
 
+import json
 import shutil
 import sys
 import time
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +28,7 @@ from .model import from_scene
 from .runner import describe, prepare_output, run_scene, versions, write_summary
 
 TASKS = "tasks"        # DIR/tasks/rods000-004/: a slice's own run folder, removed once merged
+SWEEP = "sweep.json"   # DIR/tasks/sweep.json: the scene and the slices' bounds, for --resume
 
 
 def n_rods(scene) -> int:
@@ -50,28 +57,51 @@ def run_slice(scene_json: dict, folder: str, a: int, b: int) -> dict:
 
 
 def run_sweep(scene, out_dir, executor: str = "local", jobs: int | None = None,
-              scheduler: str | None = None, overwrite: bool = False, progress: bool = False) -> dict:
+              scheduler: str | None = None, overwrite: bool = False, progress: bool = False,
+              bounds: list[tuple[int, int]] | None = None) -> dict:
     """Run a scene's batch as slices on the executor and merge them into out_dir; returns the
-    summary. With progress, one line on stderr as each slice ends."""
+    summary. With progress, one line on stderr as each slice ends. bounds: the slices of an
+    interrupted sweep (resume_sweep), whose finished ones are taken from DIR/tasks/done/."""
     out = Path(out_dir)
-    prepare_output(out, overwrite)
-    bounds = slices(n_rods(scene), jobs)
     scene_json = scene.model_dump(mode="json")
+    if bounds is None:
+        prepare_output(out, overwrite)
+        bounds = slices(n_rods(scene), jobs)
+        (out / TASKS).mkdir()
+        replace_text(out / TASKS / SWEEP, json.dumps({"scene": scene_json, "slices": bounds}))
+    shutil.rmtree(out / TASKS / "attempts", ignore_errors=True)   # rerun: a worker died in this run
     tasks = [(f"rods{a:03d}-{b - 1:03d}", (scene_json, str(out / TASKS / f"rods{a:03d}-{b - 1:03d}"), a, b))
              for a, b in bounds]
-
-    def done(key, summary):
-        if progress:
-            print(f"{key} done: t = {summary['t']:.4g}", file=sys.stderr, flush=True)
-
     t0 = time.perf_counter()
-    summaries, rerun = run_tasks(run_slice, tasks, executor, jobs, scheduler, out / TASKS / "attempts", done)
+    summaries, rerun, reused = run_tasks(run_slice, tasks, executor, jobs, scheduler, out / TASKS / "attempts",
+                                         partial(report, progress), out / TASKS / "done")
     summary = merge(out, scene, [Path(t[1][1]) for t in tasks], summaries)
     summary.update({"executor": {"name": executor, "jobs": jobs or cores(), "tasks": [t[0] for t in tasks],
-                                 "rerun": rerun}, "total_s": time.perf_counter() - t0})
+                                 "rerun": rerun, "resumed": reused}, "total_s": time.perf_counter() - t0})
     write_summary(out / "summary.json", summary)
     shutil.rmtree(out / TASKS)
     return summary
+
+
+def report(progress: bool, key: str, summary: dict) -> None:
+    """As a slice ends (its summary already kept in DIR/tasks/done/): one line on stderr."""
+    if progress:
+        print(f"{key} done: t = {summary['t']:.4g}", file=sys.stderr, flush=True)
+
+
+def is_sweep(out_dir) -> bool:
+    """Whether out_dir holds an interrupted sweep (resume_sweep)."""
+    return (Path(out_dir) / TASKS / SWEEP).exists()
+
+
+def resume_sweep(out_dir, **options) -> dict:
+    """Go on with the interrupted sweep in out_dir: its unfinished slices, then the merge.
+    options: run_sweep's executor and progress options."""
+    from .scene.loader import validate
+    path = Path(out_dir) / TASKS / SWEEP
+    saved = json.loads(path.read_text())
+    scene = validate(saved["scene"], str(path))
+    return run_sweep(scene, out_dir, bounds=[tuple(b) for b in saved["slices"]], **options)
 
 
 def interleave(parts: list[list[str]], counts: list[int]) -> list[str]:

@@ -15,7 +15,9 @@ import pytest
 
 SWEEP = ["scenes/pinned.toml", "--set", "sweep.mu=[0.2, 0.4, 0.6, 1.0]", "--set", "protocol.eps_max=0.1",
          "--quiet"]
-SLOW = ["--set", "rod.N=120", "--set", "integrator.tol=1e-8"]     # seconds per slice
+SLOW = ["scenes/pinned.toml", "--set", "sweep.mu=[0.6, 1.0, 0.8]", "--set", "protocol.eps_max=0.1",
+        "--quiet", "--set", "rod.N=120", "--set", "integrator.tol=1e-8"]   # seconds per rod; two
+# slices over two workers: rods 0-1 and rod 2, which ends first
 
 
 def taichirod(*args):
@@ -64,10 +66,17 @@ def _workers(parent: int) -> list[int]:
     return found
 
 
-def test_a_killed_worker_has_its_task_run_again(tmp_path):
-    whole, out = tmp_path / "whole", tmp_path / "killed"
-    assert taichirod("run", *SWEEP, *SLOW, "--out", str(whole), "--jobs", "1").returncode == 0
-    proc = subprocess.Popen([sys.executable, "-m", "taichirod.cli", "run", *SWEEP, *SLOW, "--out",
+@pytest.fixture(scope="module")
+def slow_single(tmp_path_factory):
+    out = tmp_path_factory.mktemp("slow") / "run"
+    p = taichirod("run", *SLOW, "--out", str(out), "--jobs", "1")
+    assert p.returncode == 0, p.stderr
+    return files(out)
+
+
+def test_a_killed_worker_has_its_task_run_again(tmp_path, slow_single):
+    out = tmp_path / "killed"
+    proc = subprocess.Popen([sys.executable, "-m", "taichirod.cli", "run", *SLOW, "--out",
                              str(out), "--jobs", "2"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     deadline = time.monotonic() + 300
     while not list(out.glob("tasks/rods*/observables.csv")) and time.monotonic() < deadline:
@@ -77,8 +86,31 @@ def test_a_killed_worker_has_its_task_run_again(tmp_path):
     os.kill(workers[0], signal.SIGKILL)
     _, err = proc.communicate(timeout=600)
     assert proc.returncode == 0, err
-    assert files(out) == files(whole)
+    assert files(out) == slow_single
     assert json.loads((out / "summary.json").read_text())["executor"]["rerun"]
+
+
+def test_an_interrupted_sweep_resumes_its_unfinished_slices(tmp_path, slow_single):
+    # Ctrl-C (SIGINT to the process group) once the one-rod slice has ended: the sweep keeps it
+    # in DIR/tasks/, and run --resume runs only the other slice, merging into the files of a
+    # run never stopped
+    out = tmp_path / "stopped"
+    proc = subprocess.Popen([sys.executable, "-m", "taichirod.cli", "run", *SLOW, "--out", str(out),
+                             "--jobs", "2"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            start_new_session=True)
+    deadline = time.monotonic() + 300
+    while not list(out.glob("tasks/done/*.json")) and time.monotonic() < deadline:
+        time.sleep(0.02)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=600)
+    assert proc.returncode == 130, err
+    assert err.decode().strip().splitlines()[-1].endswith(f"go on with taichirod run --resume {out}")
+    assert [p.name for p in out.glob("tasks/done/*.json")] == ["rods002-002.json"]
+    p = taichirod("run", "--resume", str(out), "--jobs", "2", "--quiet")
+    assert p.returncode == 0, p.stderr
+    assert files(out) == slow_single
+    executor = json.loads((out / "summary.json").read_text())["executor"]
+    assert executor["resumed"] == ["rods002-002"] and executor["rerun"] == []
 
 
 def test_a_missing_device_is_refused_in_one_line():

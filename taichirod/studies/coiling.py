@@ -204,8 +204,8 @@ def coiling_study(out_dir, heights=(1.0, 2.0, 3.0, 4.0, 6.0), L_over_Lg=(), fed:
         if progress and many:
             print(f"feed from H/L_g = {keys[key]:g} done", file=sys.stderr, flush=True)
 
-    _, rerun = run_tasks(partial(_feed_task, partial(run, progress=progress and not many), out),
-                         tasks, marks=out / "attempts", on_done=ended, **parallel)
+    _, rerun, _ = run_tasks(partial(_feed_task, partial(run, progress=progress and not many), out),
+                            tasks, marks=out / "attempts", on_done=ended, **parallel)
     shutil.rmtree(out / "attempts", ignore_errors=True)
     if rerun:
         print(f"run again after a worker died: {', '.join(rerun)}", file=sys.stderr, flush=True)

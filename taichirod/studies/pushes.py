@@ -56,7 +56,7 @@ def push_sweep(mu, kind: str = "push", eps_max: float = 0.7, d_eps: float = 0.02
     tasks = [(f"mu{k:04d}", (mu[k::n], range(k, len(mu), n), options)) for k in range(n)]  # they
     # share the slow (slipping) rods
     t0 = time.perf_counter()
-    parts, _ = run_tasks(partial(push_slice, progress=progress and n == 1), tasks, store=store, **parallel)
+    parts, _, _ = run_tasks(partial(push_slice, progress=progress and n == 1), tasks, store=store, **parallel)
     rows = interleave(parts, [len(t[1][0]) for t in tasks])      # record by record, then rod by rod
     R = len(mu)
     rows = [row for j in range(0, len(rows), R) for row in sorted(rows[j:j + R], key=lambda r: r["rod"])]
