@@ -138,9 +138,6 @@ FIGURES = {
 }
 """study NAME -> (help, module:function(out, quick, progress, **options) -> summary dict)."""
 
-PARALLEL_FIGURES = ("phase-diagram", "force-strain", "kinetic-friction")
-"""The figures whose batch over mu is cut into tasks for the executor (--executor, --jobs)."""
-
 STUDY_HELP = """taichirod study NAME [--out DIR] [--quick]: regenerate a result of the paper, as
 CSV data and a PNG figure in DIR (REPRODUCTION.md: the paper's claims against taichirod), or run
 the coiling study.
@@ -155,8 +152,7 @@ def cmd_figure(args) -> int:
     from importlib import import_module
     module, function = FIGURES[args.study][1].split(":")
     options = {"protocol": args.protocol} if args.study == "phase-diagram" else {}
-    if args.study in PARALLEL_FIGURES:
-        options["parallel"] = _parallel(args)
+    options["parallel"] = _parallel(args)
     summary = getattr(import_module(module), function)(
         args.out, quick=args.quick, progress=not args.quiet and sys.stderr.isatty(), **options)
     print(f"{args.study}{' (quick)' if args.quick else ''}: "
@@ -419,8 +415,7 @@ def _study_parser(sub, fmt) -> None:
         if name == "phase-diagram":
             fig.add_argument("--protocol", choices=["push", "pull"], default="push",
                              help="push (Fig. 2) or pull back (Fig. 4(e)); default push")
-        if name in PARALLEL_FIGURES:
-            _executor_flags(fig)
+        _executor_flags(fig)
         fig.set_defaults(func=cmd_figure)
     st = studies.add_parser("coiling", help="coil radius against feeding height", formatter_class=fmt,
                             description="taichirod study coiling: feed a 3D string onto the substrate "

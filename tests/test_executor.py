@@ -146,3 +146,13 @@ def test_a_study_started_again_takes_its_finished_tasks_from_the_store(tmp_path)
     assert again[0]["state"] == "taken from the store" and again[1:] == first[1:]
     other, _, _ = push_sweep(mu, eps_max=0.1, d_eps=0.05, store=store)
     assert other[0]["state"] in ("P", "PS", "CS") and len(other) == 2 * len(first)
+
+
+def test_a_figure_study_over_two_workers_writes_the_one_process_csv(tmp_path):
+    # the shapes study's rods dealt to two tasks: every panel's beads and states, byte for byte
+    from taichirod.studies import shapes
+    one, two = tmp_path / "one", tmp_path / "two"
+    shapes.shapes(one, quick=True)
+    shapes.shapes(two, quick=True, parallel={"jobs": 2})
+    assert (one / "shapes.csv").read_bytes() == (two / "shapes.csv").read_bytes()
+    assert not (two / "tasks").exists()

@@ -16,10 +16,11 @@ from pathlib import Path
 import numpy as np
 
 from ..compare import compare_pinned
+from ..executor import run_tasks
 from ..model import paper_model
 from ..protocols import Segment
 from ..simulation import Simulation
-from .pushes import write_rows
+from .pushes import forget, write_rows
 
 CLAMPS = ("paper", "second_order")
 COLUMNS = ["clamp", "N", "shape_error_over_L", "fy_error", "mu_error", "state", "wall_s"]
@@ -51,14 +52,18 @@ def slope(rows, key) -> float:
     return float(np.polyfit(np.log([r["N"] for r in sel]), np.log([r[key] for r in sel]), 1)[0])
 
 
-def discretization(out, quick: bool = False, progress: bool = False) -> dict:
+def discretization(out, quick: bool = False, progress: bool = False, parallel: dict | None = None) -> dict:
     """Run the study; writes OUT/discretization.csv and .png. Returns the errors at N = 15 and
-    30 and the fitted slopes per clamp."""
+    30 and the fitted slopes per clamp. parallel: executor options (executor.run_tasks), one
+    task per run (kept in OUT/tasks/discretization/ until the CSV is written)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     Ns = (15, 20, 30, 60) if quick else (10, 15, 20, 30, 60, 120, 240)
-    rows = [pinned(N, clamp) for clamp in CLAMPS for N in Ns]
+    store = out / "tasks" / "discretization"
+    rows, _, _ = run_tasks(pinned, [(f"{clamp}_N{N}", (N, clamp)) for clamp in CLAMPS for N in Ns],
+                           store=store, **(parallel or {"jobs": 1}))
     write_rows(out / "discretization.csv", rows, COLUMNS)
+    forget(store)
     summary = {}
     for clamp in CLAMPS:
         sel = [r for r in rows if r["clamp"] == clamp]

@@ -11,17 +11,18 @@ for each reading (2D, 3D, continuous push). Contacts are as stiff as in scenes/f
 (k_ex = 9e4, the paper's bending k_b; its 500 lets beads pass through each other)."""
 from __future__ import annotations
 
-import sys
 import time
+from functools import partial
 from pathlib import Path
 
+from ..executor import run_tasks
 from ..model import paper_model
 from ..observers.base import Observer
 from ..observers.coiling import coiling_rows, max_interpenetration
 from ..protocols import make_protocol
 from ..simulation import Simulation
 from .phase_diagram import MARK
-from .pushes import write_rows
+from .pushes import deal, forget, write_rows
 
 MU, K_EX, PAPER_EPS, PAPER_G = 0.2, 9.0e4, 0.15, 6.0
 COLUMNS = ["reading", "L_over_Lg", "eps_y", "state", "folded", "overlap_over_sigma", "n_loops",
@@ -39,13 +40,13 @@ class Folds(Observer):
         self.reading = reading
 
     def begin(self, sim) -> None:
-        self.model, self.rows, self.top = sim.model, [], -1.0
+        self.model, self.rows, self.top, self.record = sim.model, [], -1.0, -1
 
     def sample(self, snap) -> None:
         eps = float(snap.eps_y[0])
         if not snap.record or eps < self.top - 1e-12:         # the push only (cycle: no pull)
             return
-        self.top = eps
+        self.top, self.record = eps, self.record + 1
         m = self.model
         for r, coil in enumerate(coiling_rows(snap, m)):
             overlap = max_interpenetration(snap.x[r], m.sigma, m.chain_gap)
@@ -53,33 +54,52 @@ class Folds(Observer):
                               "state": snap.states[r], "folded": int(overlap > 0.0),
                               "overlap_over_sigma": overlap / m.sigma, "n_loops": coil["n_loops"],
                               "n_contact": int(snap.contact[r].sum()),
-                              "x_end_over_L": float(snap.x[r, 0, 0] / m.L)})
+                              "x_end_over_L": float(snap.x[r, 0, 0] / m.L), "record": self.record})
 
 
-def gravity(out, quick: bool = False, progress: bool = False) -> dict:
+def gravity(out, quick: bool = False, progress: bool = False, parallel: dict | None = None) -> dict:
     """Run the study; writes OUT/gravity.csv and .png. Returns per reading the first folding
-    L / L_g at eps_y = 0.15, the first folding eps_y at L / L_g = 6, and the wall time."""
+    L / L_g at eps_y = 0.15, the first folding eps_y at L / L_g = 6, and its tasks' wall time.
+    parallel: executor options (executor.run_tasks); each reading's rods are dealt to tasks
+    (kept in OUT/tasks/gravity/ until the CSV is written: a rerun skips the finished ones)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     G = (0.0, 6.0, 12.0, 18.0) if quick else tuple(float(g) for g in range(0, 21, 2))
     N, eps_max, d_eps = (50, 0.3, 0.05) if quick else (100, 0.5, 0.025)
-    rows, summary = [], {}
-    for reading, (dim, kind) in READINGS.items():
-        if quick and reading == "3d":
-            continue
-        G_r, top = (G_3D, EPS_3D) if dim == 3 else (G, eps_max)
-        model = paper_model(N=N, dim=dim, mu=(MU,) * len(G_r), L_over_Lg=G_r, k_ex=K_EX)
-        folds = Folds(reading)
-        segments = make_protocol(kind, model.L, model.u, top, d_eps, 0.5)
-        t0 = time.perf_counter()
-        Simulation(model, segments, integrator="implicit", observers=[folds]).run(progress=progress)
-        rows += folds.rows
-        summary[reading] = {**first_folds(folds.rows), "wall_s": round(time.perf_counter() - t0, 1)}
-        if progress:
-            print(f"gravity: {reading} done in {summary[reading]['wall_s']} s", file=sys.stderr)
+    parallel = parallel or {"jobs": 1}
+    tasks = []
+    for reading, (dim, _) in READINGS.items():
+        if not (quick and reading == "3d"):
+            G_r, top = (G_3D, EPS_3D) if dim == 3 else (G, eps_max)
+            tasks += deal(f"{reading}_", G_r, (reading, N, top, d_eps), parallel)
+    store = out / "tasks" / "gravity"
+    parts, _, _ = run_tasks(partial(reading_slice, progress=progress and parallel.get("jobs") == 1),
+                            tasks, store=store, **parallel)
+    order = list(READINGS)
+    rows = sorted((row for part in parts for row in part["rows"]),     # as one batch per reading
+                  key=lambda r: (order.index(r["reading"]), r["record"], r["L_over_Lg"]))
+    summary = {}
+    for reading in order:
+        sel = [r for r in rows if r["reading"] == reading]
+        if sel:
+            wall = sum(p["wall_s"] for p, t in zip(parts, tasks) if t[1][2][0] == reading)
+            summary[reading] = {**first_folds(sel), "wall_s": round(wall, 1)}
     write_rows(out / "gravity.csv", rows, COLUMNS)
+    forget(store)
     plot(rows, out / "gravity.png")
     return summary
+
+
+def reading_slice(G, rods: range, options: tuple, progress: bool = False) -> dict:
+    """A task: the rods of L / L_g = G of one reading; their rows and the wall time."""
+    reading, N, top, d_eps = options
+    dim, kind = READINGS[reading]
+    model = paper_model(N=N, dim=dim, mu=(MU,) * len(G), L_over_Lg=G, k_ex=K_EX)
+    folds = Folds(reading)
+    segments = make_protocol(kind, model.L, model.u, top, d_eps, 0.5)
+    t0 = time.perf_counter()
+    Simulation(model, segments, integrator="implicit", observers=[folds]).run(progress=progress)
+    return {"rows": folds.rows, "wall_s": time.perf_counter() - t0}
 
 
 def first_folds(rows) -> dict:

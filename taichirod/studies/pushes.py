@@ -52,15 +52,22 @@ def push_sweep(mu, kind: str = "push", eps_max: float = 0.7, d_eps: float = 0.02
     model = paper_model(N=N, mu=mu, self_contact=False, **model_options)
     options = (kind, eps_max, d_eps, wait_factor, N, integrator, model_options)
     parallel = parallel or {"jobs": 1}
-    n = min(len(mu), parallel.get("jobs") or cores())   # every n-th rod to a task, so that
-    tasks = [(f"mu{k:04d}", (mu[k::n], range(k, len(mu), n), options)) for k in range(n)]  # they
-    # share the slow (slipping) rods
+    tasks = deal("mu", mu, options, parallel)
     t0 = time.perf_counter()
-    parts, _, _ = run_tasks(partial(push_slice, progress=progress and n == 1), tasks, store=store, **parallel)
+    parts, _, _ = run_tasks(partial(push_slice, progress=progress and len(tasks) == 1), tasks, store=store,
+                            **parallel)
     rows = interleave(parts, [len(t[1][0]) for t in tasks])      # record by record, then rod by rod
     R = len(mu)
     rows = [row for j in range(0, len(rows), R) for row in sorted(rows[j:j + R], key=lambda r: r["rod"])]
     return rows, model, time.perf_counter() - t0
+
+
+def deal(name: str, items: tuple, options, parallel: dict) -> list[tuple[str, tuple]]:
+    """The rods ``items`` of a batch dealt round-robin to as many tasks as the executor has
+    workers, so that they share the slow (slipping) rods: (key, (items[k::n], their numbers in
+    the batch, options)) for the executor (run_tasks)."""
+    n = min(len(items), parallel.get("jobs") or cores())
+    return [(f"{name}{k:04d}", (items[k::n], range(k, len(items), n), options)) for k in range(n)]
 
 
 def push_slice(mu, rods: range, options: tuple, progress: bool = False) -> list[dict]:

@@ -3,16 +3,18 @@ the exact elastica, the critical P state at (0.35, 1.0) near the P-PS boundary, 
 each of P, PS (0.40, 0.6) and CS (0.25, 0.2), from one pushed batch over mu = 1.0, 0.6, 0.2."""
 from __future__ import annotations
 
+from functools import partial
 from pathlib import Path
 
 import numpy as np
 
 from ..compare import compare_pinned
+from ..executor import run_tasks
 from ..model import paper_model
 from ..observers.base import Observer
 from ..protocols import make_protocol
 from ..simulation import Simulation
-from .pushes import write_rows
+from .pushes import deal, forget, write_rows
 
 SHOWN = {"a": (0.10, 1.0), "b": (0.35, 1.0), "P": (0.10, 1.0), "PS": (0.40, 0.6), "CS": (0.25, 0.2)}
 """panel -> (eps_y, mu)."""
@@ -35,18 +37,23 @@ class Shapes(Observer):
                                         snap.substrate[r].sum(axis=0))
 
 
-def shapes(out, quick: bool = False, progress: bool = False) -> dict:
+def shapes(out, quick: bool = False, progress: bool = False, parallel: dict | None = None) -> dict:
     """Run the study; writes OUT/shapes.csv and .png. Returns each panel's state and, where the
-    exact elastica has a pinned state at the chain's real strain, the shape error / L."""
+    exact elastica has a pinned state at the chain's real strain, the shape error / L.
+    parallel: executor options (executor.run_tasks), the rods mu = 1.0, 0.6, 0.2 dealt to
+    tasks (kept in OUT/tasks/shapes/ until the CSV is written)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    model = paper_model(N=30, mu=(1.0, 0.6, 0.2), self_contact=False)
-    keep = Shapes()
-    segments = make_protocol("push", model.L, model.u, 0.40, 0.05 if quick else 0.025, 2.0)
-    Simulation(model, segments, integrator="implicit", observers=[keep]).run(progress=progress)
+    mu_all = (1.0, 0.6, 0.2)
+    model = paper_model(N=30, mu=mu_all, self_contact=False)
+    parallel = parallel or {"jobs": 1}
+    store = out / "tasks" / "shapes"
+    parts, _, _ = run_tasks(partial(shapes_slice, progress=progress and parallel.get("jobs") == 1),
+                            deal("mu", mu_all, 0.05 if quick else 0.025, parallel), store=store, **parallel)
+    kept = {panel: (np.array(x), state, np.array(F)) for part in parts for panel, (x, state, F) in part.items()}
     rows, summary = [], {}
     for panel, (eps, mu) in SHOWN.items():
-        x, state, F = keep.kept[panel]
+        x, state, F = kept[panel]
         error = float("nan")
         if state == "P":
             try:
@@ -58,8 +65,19 @@ def shapes(out, quick: bool = False, progress: bool = False) -> dict:
                   "x_over_L": float(p[0] / model.L), "y_over_L": float(p[1] / model.L)}
                  for i, p in enumerate(x[:-1])]
     write_rows(out / "shapes.csv", rows, COLUMNS)
-    plot(keep.kept, model, out / "shapes.png")
+    forget(store)
+    plot(kept, model, out / "shapes.png")
     return summary
+
+
+def shapes_slice(mu, rods: range, d_eps: float, progress: bool = False) -> dict:
+    """A task: the rods mu pushed to eps_y = 0.4 in steps d_eps; panel -> (x, state, F) of the
+    panels SHOWN asks of them (lists, for the store)."""
+    model = paper_model(N=30, mu=mu, self_contact=False)
+    keep = Shapes()
+    segments = make_protocol("push", model.L, model.u, 0.40, d_eps, 2.0)
+    Simulation(model, segments, integrator="implicit", observers=[keep]).run(progress=progress)
+    return {panel: (x.tolist(), state, F.tolist()) for panel, (x, state, F) in keep.kept.items()}
 
 
 def plot(kept, model, path) -> None:

@@ -10,22 +10,26 @@ from pathlib import Path
 import numpy as np
 
 from .. import theory
-from .pushes import push_sweep, write_rows
+from .pushes import forget, push_sweep, write_rows
 
 MU = 0.2
 COLUMNS = ["direction", "mu", "eps_y", "state", "x_end_over_L", "slip_over_L_elastica"]
 
 
-def slip_hysteresis(out, quick: bool = False, progress: bool = False) -> dict:
-    """Run the study; writes OUT/slip_hysteresis.csv and .png. Returns a summary."""
+def slip_hysteresis(out, quick: bool = False, progress: bool = False, parallel: dict | None = None) -> dict:
+    """Run the study; writes OUT/slip_hysteresis.csv and .png. Returns a summary. parallel:
+    executor options (one task: the one rod, kept in OUT/tasks/ until the CSV is written)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     d_eps, eps_max = (0.05, 0.35) if quick else (0.0125, 0.35)
-    rows, model, wall = push_sweep((MU,), kind="pull", eps_max=eps_max, d_eps=d_eps, progress=progress)
+    store = out / "tasks" / "slip_hysteresis"
+    rows, model, wall = push_sweep((MU,), kind="pull", eps_max=eps_max, d_eps=d_eps, progress=progress,
+                                   parallel=parallel, store=store)
     branch = theory.sliding_x_end(MU, [r["eps_y"] for r in rows])
     for r, b in zip(rows, branch):
         r["slip_over_L_elastica"] = float(b) if r["direction"] == "push" else float("nan")
     write_rows(out / "slip_hysteresis.csv", rows, COLUMNS)
+    forget(store)
     plot(rows, out / "slip_hysteresis.png")
     back = [r for r in rows if r["direction"] == "pull"]
     return {"rows": len(rows), "eps_slip_elastica": theory.eps_slip(MU),
