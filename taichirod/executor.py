@@ -1,6 +1,7 @@
 """One executor for every sweep and study: independent tasks (slices of a batch, single feeds,
-the rods of a figure's push) run in worker processes, each of which initialises Taichi once and
-runs many tasks (freeing its fields after each: runtime.reset).
+the rods of a figure's push) run in worker processes, each of which lives for many tasks and
+frees Taichi after each (runtime.reset; the next task's ti.init takes its kernels from Taichi's
+offline cache): a simulation built beside earlier ones compiles ~2x slower.
 
 local  the embedded default: a pool of ``jobs`` processes on this machine (default: every core);
        a worker that dies breaks the pool, which is made again and given the unfinished tasks.

@@ -132,6 +132,10 @@ def test_discretization_converges_at_first_and_second_order(tmp_path):
     assert -2.5 < summary["second_order"]["slopes"]["shape_error_over_L"] < -1.6
     e = summary["paper"]["shape_error"]
     assert e[30] < 0.6 * e[15]
+    # the second-order clamp's f_y error levels off at ~1% (the chain is extensible, its axial
+    # strain ~ f_y EI / (L^2 EA) ~ 2%; the elastica is not): with EA x 100 it is ~10x smaller
+    fy = {(r["k_st_factor"], int(r["N"])): float(r["fy_error"]) for r in rows if r["clamp"] == "second_order"}
+    assert fy[("1", 60)] > 5e-3 and fy[("100", 60)] < 0.2 * fy[("1", 60)]
 
 
 def test_shapes_pinned_is_the_elastica_and_the_examples_are_their_states(tmp_path):

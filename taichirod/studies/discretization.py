@@ -2,8 +2,10 @@
 (eps_y, mu) = (0.10, 1.0) against the exact elastica as the chain is refined, N = 10 .. 240,
 for the paper's clamp (k_b at the clamp vertex: an O(b0 / L) error) and the second-order clamp
 (2 k_b there: O((b0 / L)^2), forces/bend.py), with the slopes of the errors fitted on
-15 <= N <= 60 (beyond, the second-order clamp's errors reach a floor: 1.5e-5 L in shape and
-1.0% in f_y at N = 240, which refinement does not remove).
+15 <= N <= 60. Beyond, the second-order clamp's errors reach a floor (1.5e-5 L in shape and
+1.0% in f_y at N = 240) that refinement does not remove: the chain's extensibility (its axial
+strain f_y EI / (L^2 EA) ~ 2%, against the inextensible elastica), which the third series, EA
+raised 100-fold, shows falling as 1 / EA.
 
 Each run starts from the linear-theory shape at eps_y = 0.1, holds the tip (mu -> inf) while
 it settles, then records with mu = 1 (SM, compare.py: the comparison is made at the strain the
@@ -22,8 +24,10 @@ from ..protocols import Segment
 from ..simulation import Simulation
 from .pushes import forget, write_rows
 
-CLAMPS = ("paper", "second_order")
-COLUMNS = ["clamp", "N", "shape_error_over_L", "fy_error", "mu_error", "state", "wall_s"]
+SERIES = {"paper": ("paper", 1.0), "second_order": ("second_order", 1.0),
+          "second_order_stiff": ("second_order", 100.0)}
+"""name -> (clamp, factor on the paper's k_st)."""
+COLUMNS = ["clamp", "N", "shape_error_over_L", "fy_error", "mu_error", "state", "wall_s", "k_st_factor"]
 ERRORS = {"shape_error_over_L": "shape (largest distance / L)", "fy_error": "|f_y / f_y,exact - 1|",
           "mu_error": "|mu_c / mu_c,exact - 1|"}
 
@@ -54,20 +58,20 @@ def slope(rows, key) -> float:
 
 def discretization(out, quick: bool = False, progress: bool = False, parallel: dict | None = None) -> dict:
     """Run the study; writes OUT/discretization.csv and .png. Returns the errors at N = 15 and
-    30 and the fitted slopes per clamp. parallel: executor options (executor.run_tasks), one
+    30 and the fitted slopes per series. parallel: executor options (executor.run_tasks), one
     task per run (kept in OUT/tasks/discretization/ until the CSV is written)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     Ns = (15, 20, 30, 60) if quick else (10, 15, 20, 30, 60, 120, 240)
     store = out / "tasks" / "discretization"
-    rows, _, _ = run_tasks(pinned, [(f"{clamp}_N{N}", (N, clamp)) for clamp in CLAMPS for N in Ns],
-                           store=store, **(parallel or {"jobs": 1}))
+    tasks = [(f"{name}_N{N}", (N, *SERIES[name])) for name in SERIES for N in Ns]
+    rows, _, _ = run_tasks(pinned, tasks, store=store, **(parallel or {"jobs": 1}))
     write_rows(out / "discretization.csv", rows, COLUMNS)
     forget(store)
     summary = {}
-    for clamp in CLAMPS:
-        sel = [r for r in rows if r["clamp"] == clamp]
-        summary[clamp] = {"slopes": {k: round(slope(sel, k), 3) for k in ERRORS},
+    for name in SERIES:
+        sel = [r for r, t in zip(rows, tasks) if t[0].startswith(f"{name}_N")]
+        summary[name] = {"slopes": {k: round(slope(sel, k), 3) for k in ERRORS},
                           "shape_error": {r["N"]: float(f"{r['shape_error_over_L']:.3g}") for r in sel
                                           if r["N"] in (15, 30)}}
     plot(rows, summary, out / "discretization.png")
@@ -81,10 +85,11 @@ def plot(rows, summary, path) -> None:
 
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.8), constrained_layout=True)
     for ax, (key, label) in zip(axes, ERRORS.items()):
-        for clamp, m in zip(CLAMPS, ("o-", "s-")):
-            sel = [r for r in rows if r["clamp"] == clamp]
+        for (name, (clamp, k_st)), m in zip(SERIES.items(), ("o-", "s-", "^--")):
+            sel = [r for r in rows if (r["clamp"], r["k_st_factor"]) == (clamp, k_st)]
+            stiff = f", EA x {k_st:g}" if k_st != 1.0 else ""
             ax.loglog([r["N"] for r in sel], [r[key] for r in sel], m, ms=4,
-                      label=f"{clamp} clamp (slope {summary[clamp]['slopes'][key]:.2f})")
+                      label=f"{clamp} clamp{stiff} (slope {summary[name]['slopes'][key]:.2f})")
         ax.set_xlabel("N (beads)")
         ax.set_title(label, fontsize=9)
         ax.legend(fontsize=7)
