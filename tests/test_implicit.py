@@ -25,10 +25,10 @@ class Rows:
         pass
 
 
-def push(integrator, mu, eps_start, eps_max, settle=0.02, **kw):
+def push(integrator, mu, eps_start, eps_max, settle=0.02, v_th=None, **kw):
     """The SM's push in steps of 0.05 from a buckled start held at eps_start (then a settle
     with the tip held, waits of 0.25 t_push: the strip relaxes in ~0.03), N = 30, no self-contact."""
-    model = paper_model(mu=mu, self_contact=False, initial="buckled", eps_start=eps_start)
+    model = paper_model(mu=mu, self_contact=False, initial="buckled", eps_start=eps_start, v_th=v_th)
     segs = make_protocol("push", model.L, 1.0, eps_max, 0.05, 0.25, eps_start, settle=settle)
     obs = Rows()
     dt = 2e-7 if integrator == "ab2" else None          # AB2 just under its bound (2.1e-7)
@@ -49,6 +49,20 @@ def test_implicit_reproduces_adams_bashforth(mu, eps_start, eps_max, settle, fin
         assert abs(a["Fx"] - b["Fx"]) <= 0.01 * scale           # forces within 1% (of F_y)
         assert a["Fy"] == pytest.approx(b["Fy"], rel=0.01)
         assert abs(a["x_end"] - b["x_end"]) <= 0.01 * model.L  # the tip within 1% of L
+
+
+def test_a_speed_threshold_on_static_friction_lengthens_the_slip():
+    # SM "On the modeling of kinetic friction": a bead sticks only while slower than v_th, so a
+    # sliding bead keeps mu_k N until it has slowed below v_th (|T~| < mu_k N + gamma v_th)
+    # where without the threshold it sticks once |T~| <= mu N: the smaller v_th, the longer the
+    # slip to CS (mu = 0.2, eps_y 0.15 -> 0.25; measured at tol 1e-7: x_end 0.5784 L without,
+    # 0.5790 at v_th = 0.5 u, 0.5796 at 0.05 u), and never shorter
+    tips = []
+    for v_th in (None, 0.5, 0.05):
+        r, model = push("implicit", (0.2,), 0.15, 0.25, v_th=v_th, integrator_options={"tol": 1e-7})
+        assert [row["state"] for row in r][-1] == "CS"
+        tips.append(abs(r[-1]["x_end"]) / model.L)
+    assert tips[0] <= tips[1] + 1e-5 and tips[1] + 3e-4 < tips[2]
 
 
 @pytest.mark.parametrize("integrator", ["ab2", "implicit"])

@@ -1,13 +1,14 @@
 """Fig. 4(f) and the SM's gravity figure: the strip of N = 100 beads at mu = 0.2 under its
 weight, L / L_g from 0 to 20 in steps of 2, pushed quasi-statically to eps_y = 0.5 (records
 every 0.025) in 2D, and in 3D (L / L_g = 0, 6, 12, 18, to eps_y = 0.3), and in 2D also pushed
-continuously (the cycle protocol's push, records on the way). Each record says the state
+continuously (the cycle protocol's push, records on the way), and in 2D at a tenth of the
+clamp speed (READINGS). Each record says the state
 (P / PS / CS), whether the strip has folded onto itself (two beads |i - j| >= 2 within
 2 sigma: self-contact) and, in 3D, the loops of its contact line.
 
 The paper shows a self-folded strip at L / L_g ~= 6, N = 100 (Fig. 4(f)); the study measures
 the first L / L_g that folds at its eps_y = 0.15 and the first eps_y that folds at L / L_g = 6,
-for each reading (2D, 3D, continuous push). Contacts are as stiff as in scenes/fold_2d.toml
+for each reading (2D, 3D, continuous push, slow push). Contacts are as stiff as in scenes/fold_2d.toml
 (k_ex = 9e4, the paper's bending k_b; its 500 lets beads pass through each other)."""
 from __future__ import annotations
 
@@ -27,8 +28,12 @@ from .pushes import deal, forget, write_rows
 MU, K_EX, PAPER_EPS, PAPER_G = 0.2, 9.0e4, 0.15, 6.0
 COLUMNS = ["reading", "L_over_Lg", "eps_y", "state", "folded", "overlap_over_sigma", "n_loops",
            "n_contact", "x_end_over_L"]
-READINGS = {"2d": (2, "push"), "3d": (3, "push"), "2d_continuous": (2, "cycle")}
-"""name -> (dim, protocol)."""
+READINGS = {"2d": (2, "push", 1.0), "3d": (3, "push", 1.0), "2d_continuous": (2, "cycle", 1.0),
+            "2d_slow": (2, "push", 0.1)}
+"""name -> (dim, protocol, clamp speed / u). At N = 100 the SM's push at u is not quasi-static
+(its drag gamma' u L^3 / EI is 43x that of N = 30: without gravity the tip creeps from
+eps_y = 0.075): 2d_slow pushes at u / 10 to tell the weight's slip from the drag's. Neither
+it nor 3D is in --quick."""
 G_3D, EPS_3D = (0.0, 6.0, 12.0, 18.0), 0.3
 """The 3D reading's L / L_g and last strain: the implicit solver takes ~3 minutes per 3D rod
 pushed to 0.5 here (33658 steps, 18801 rejected at L / L_g = 6), so 3D is sampled coarser.
@@ -68,8 +73,8 @@ def gravity(out, quick: bool = False, progress: bool = False, parallel: dict | N
     N, eps_max, d_eps = (50, 0.3, 0.05) if quick else (100, 0.5, 0.025)
     parallel = parallel or {"jobs": 1}
     tasks = []
-    for reading, (dim, _) in READINGS.items():
-        if not (quick and reading == "3d"):
+    for reading, (dim, _, _) in READINGS.items():
+        if not (quick and reading in ("3d", "2d_slow")):
             G_r, top = (G_3D, EPS_3D) if dim == 3 else (G, eps_max)
             tasks += deal(f"{reading}_", G_r, (reading, N, top, d_eps), parallel)
     store = out / "tasks" / "gravity"
@@ -93,10 +98,10 @@ def gravity(out, quick: bool = False, progress: bool = False, parallel: dict | N
 def reading_slice(G, rods: range, options: tuple, progress: bool = False) -> dict:
     """A task: the rods of L / L_g = G of one reading; their rows and the wall time."""
     reading, N, top, d_eps = options
-    dim, kind = READINGS[reading]
+    dim, kind, speed = READINGS[reading]
     model = paper_model(N=N, dim=dim, mu=(MU,) * len(G), L_over_Lg=G, k_ex=K_EX)
     folds = Folds(reading)
-    segments = make_protocol(kind, model.L, model.u, top, d_eps, 0.5)
+    segments = make_protocol(kind, model.L, speed * model.u, top, d_eps, 0.5)
     t0 = time.perf_counter()
     Simulation(model, segments, integrator="implicit", observers=[folds]).run(progress=progress)
     return {"rows": folds.rows, "wall_s": time.perf_counter() - t0}

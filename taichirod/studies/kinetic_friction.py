@@ -4,6 +4,10 @@ speed |dx_j/dt| < v_th, for v_th = delta_x / delta_t and 0.01 delta_x / delta_t 
 delta_x = 1e-4 b0, delta_t = 1e-7 (2 b0 / u): 500 u and 5 u), against the rule without a
 threshold. The paper: the P boundary does not move (the slip is decided statically), and only
 the PS-CS boundary shifts, CS reaching larger mu at the small threshold.
+
+The speed threshold is an event that the implicit step must resolve: every diagram here runs
+at tol = TOL. At the default 1e-5 the strip at mu = 0.4 with v_th = 5 u goes CS at eps_y = 0.35
+(x_end = 0.65 L), where AB2 (dt = 1e-7) and tol = 1e-7 keep it PS (x_end < 1e-3 L).
 """
 from __future__ import annotations
 
@@ -18,6 +22,7 @@ DELTA_X_OVER_DELTA_T = 1e-4 * B0_PAPER / PAPER_DT
 """The SM's delta_x / delta_t [u]: its noise 1e-4 b0 over its AB2 step 1e-7 (2 b0 / u)."""
 THRESHOLDS = {"none": None, "dx/dt": DELTA_X_OVER_DELTA_T, "0.01 dx/dt": 0.01 * DELTA_X_OVER_DELTA_T}
 """The rule without a threshold (the main text) and the SM's two thresholds."""
+TOL = 1e-7
 COLUMNS = ["v_th", "v_th_over_u", "mu", "eps_y", "state", "x_end_over_L", "fx", "fy"]
 
 
@@ -33,6 +38,7 @@ def kinetic_friction(out, quick: bool = False, progress: bool = False, parallel:
         store = out / "tasks" / f"kinetic_friction_{_slug(name)}"   # kept if interrupted
         rows, model, walls[name] = push_sweep(mu, kind="push", eps_max=eps_max, d_eps=d_eps,
                                               progress=progress, parallel=parallel, store=store,
+                                              integrator_options={"tol": TOL},
                                               **({} if v_th is None else {"v_th": v_th}))
         cells[name] = [{**r, "v_th": name, "v_th_over_u": v_th if v_th else float("inf")} for r in rows]
     write_rows(out / "kinetic_friction.csv", [r for rows in cells.values() for r in rows], COLUMNS)

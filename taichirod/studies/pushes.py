@@ -40,17 +40,19 @@ class Records(Observer):
 
 def push_sweep(mu, kind: str = "push", eps_max: float = 0.7, d_eps: float = 0.025,
                wait_factor: float = 2.0, N: int = 30, progress: bool = False, parallel: dict | None = None,
-               store: Path | None = None, integrator: str = "implicit", **model_options):
+               store: Path | None = None, integrator: str = "implicit", integrator_options: dict | None = None,
+               **model_options):
     """Run the paper's strip (N beads, no self-contact: a pushed strip does not fold) for
     every mu at once under the protocol ``kind``, with the implicit integrator by default (it
-    reproduces AB2's states and forces: README "Speed and accuracy"). parallel: executor options
+    reproduces AB2's states and forces: README "Speed and accuracy"; integrator_options: its
+    options, e.g. tol). parallel: executor options
     (executor, jobs, scheduler: executor.run_tasks; default one batch in this process), the mu
     dealt round-robin to that many tasks, their rows merged record by record as one batch
     writes them; store: where each finished task is kept (run_tasks), so that a study
     interrupted and started again skips it. Returns (rows, model, wall_s)."""
     mu = tuple(float(m) for m in mu)
     model = paper_model(N=N, mu=mu, self_contact=False, **model_options)
-    options = (kind, eps_max, d_eps, wait_factor, N, integrator, model_options)
+    options = (kind, eps_max, d_eps, wait_factor, N, integrator, integrator_options, model_options)
     parallel = parallel or {"jobs": 1}
     tasks = deal("mu", mu, options, parallel)
     t0 = time.perf_counter()
@@ -72,11 +74,12 @@ def deal(name: str, items: tuple, options, parallel: dict) -> list[tuple[str, tu
 
 def push_slice(mu, rods: range, options: tuple, progress: bool = False) -> list[dict]:
     """A task: the rows of the rods mu of push_sweep (their numbers there: rods)."""
-    kind, eps_max, d_eps, wait_factor, N, integrator, model_options = options
+    kind, eps_max, d_eps, wait_factor, N, integrator, integrator_options, model_options = options
     model = paper_model(N=N, mu=mu, self_contact=False, **model_options)
     records = Records()
     segments = make_protocol(kind, model.L, model.u, eps_max, d_eps, wait_factor)
-    Simulation(model, segments, integrator=integrator, observers=[records]).run(progress=progress)
+    Simulation(model, segments, integrator=integrator, observers=[records],
+               integrator_options=integrator_options).run(progress=progress)
     return [{**row, "rod": rods[row["rod"]]} for row in records.rows]
 
 
