@@ -55,7 +55,8 @@ class Substrate(Strict):
     mu_k_ratio: Optional[float] = Field(None, ge=0, le=1, description="mu_k / mu [-]; "
                                         "default 0.8 (the SM's)")
     v_th: Optional[float] = Field(None, gt=0, description="static friction only while the "
-                                  "in-plane speed is below v_th [u]; default: no threshold")
+                                  "in-plane speed is below v_th [u]; default: no threshold (implicit: "
+                                  "resolve it with integrator.tol = 1e-8)")
 
     @model_validator(mode="after")
     def _kinetic(self):

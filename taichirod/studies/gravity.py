@@ -142,7 +142,7 @@ def plot(rows, path) -> None:
         ax.set_xlabel(r"$L / L_g$")
         ax.set_ylabel(r"$\epsilon_y$")
         ax.set_title(reading.replace("_", ", "), fontsize=9)
-    axes[0][0].legend(fontsize=7, loc="upper right")
+    axes[0][-1].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))   # off the points
     fig.savefig(path, dpi=130)
     plt.close(fig)
 

@@ -6,8 +6,9 @@ threshold. The paper: the P boundary does not move (the slip is decided statical
 the PS-CS boundary shifts, CS reaching larger mu at the small threshold.
 
 The speed threshold is an event that the implicit step must resolve: every diagram here runs
-at tol = TOL. At the default 1e-5 the strip at mu = 0.4 with v_th = 5 u goes CS at eps_y = 0.35
-(x_end = 0.65 L), where AB2 (dt = 1e-7) and tol = 1e-7 keep it PS (x_end < 1e-3 L).
+at tol = TOL. With v_th = 5 u, at the default 1e-5 the strip at mu = 0.4 pushed in steps of
+0.05 goes CS at eps_y = 0.35 (x_end = 0.65 L), where AB2 (dt = 1e-7) and tol = 1e-7 keep it PS
+(x_end < 1e-3 L); at 1e-7 the cell (0.30, 0.275) slips, where AB2 and 1e-8 keep it P.
 """
 from __future__ import annotations
 
@@ -22,7 +23,7 @@ DELTA_X_OVER_DELTA_T = 1e-4 * B0_PAPER / PAPER_DT
 """The SM's delta_x / delta_t [u]: its noise 1e-4 b0 over its AB2 step 1e-7 (2 b0 / u)."""
 THRESHOLDS = {"none": None, "dx/dt": DELTA_X_OVER_DELTA_T, "0.01 dx/dt": 0.01 * DELTA_X_OVER_DELTA_T}
 """The rule without a threshold (the main text) and the SM's two thresholds."""
-TOL = 1e-7
+TOL = 1e-8
 COLUMNS = ["v_th", "v_th_over_u", "mu", "eps_y", "state", "x_end_over_L", "fx", "fy"]
 
 
