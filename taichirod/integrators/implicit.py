@@ -8,9 +8,11 @@ self-contact pairs, far off the band, as rank-one terms by the Woodbury identity
 stuck bead keeps its in-plane position while |T~| <= mu N, a slipping one feels
 -mu_k N T~/|T~| while |T~| > mu N (its direction T~/|T~| taken at the end of the step
 before: in 3D one step late); the step is re-solved until the set is consistent. With a
-velocity threshold (substrate.v_th, SM "On the modeling of kinetic friction") a bead may stick
-only while its in-plane speed over the step is below v_th (AB2's rule, the last step's speed,
-in the limit dt -> 0). Where
+velocity threshold (substrate.v_th, SM "On the modeling of kinetic friction") a touching or
+slipping bead may stick only while its in-plane speed over the step is below v_th (AB2's rule,
+the last step's speed, in the limit dt -> 0); a bead sliding on the threshold (below) stays
+there, as AB2's chatter does while its slipping steps, at (mu - mu_k) N / gamma, are slower
+than v_th (faster, AB2 chatters in wider stick-slip cycles, which this does not model). Where
 neither holds (stuck, |T~| > mu N; slipping, |T~| <= mu N: the explicit rule chatters), the
 bead slides on the threshold, |T~| = mu N, the limit of that chatter (a Filippov sliding mode,
 along the direction of T~ where it entered it), for the rest of the step (after a rejected
@@ -372,9 +374,7 @@ class BackwardEuler:
                     new = STICK
                 elif old == THRESHOLD:
                     fr = gamma * v - t                     # the friction force it needed
-                    if not slow:
-                        new = SLIP                         # too fast to hold on mu N
-                    elif v.dot(self.slip_dir[r, i]) < -SET_TOL:
+                    if v.dot(self.slip_dir[r, i]) < -SET_TOL:
                         new = STICK                        # it would move backwards
                     elif fr.norm() < self.state.mu_k[r] * lj_normal(y, eps, sig):
                         new = SLIP                         # kinetic friction is enough

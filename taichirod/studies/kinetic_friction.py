@@ -24,6 +24,8 @@ DELTA_X_OVER_DELTA_T = 1e-4 * B0_PAPER / PAPER_DT
 THRESHOLDS = {"none": None, "dx/dt": DELTA_X_OVER_DELTA_T, "0.01 dx/dt": 0.01 * DELTA_X_OVER_DELTA_T}
 """The rule without a threshold (the main text) and the SM's two thresholds."""
 TOL = 1e-8
+QUICK = ((0.1, 0.4, 1.0), 0.05, 0.4)
+"""--quick's (mu, d_eps, eps_max): a rod that goes CS (mu = 0.1) and two that go P -> PS."""
 COLUMNS = ["v_th", "v_th_over_u", "mu", "eps_y", "state", "x_end_over_L", "fx", "fy"]
 
 
@@ -33,7 +35,7 @@ def kinetic_friction(out, quick: bool = False, progress: bool = False, parallel:
     whether the P cells are the same for every threshold."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    mu, d_eps, eps_max = grid(quick)
+    mu, d_eps, eps_max = QUICK if quick else grid(False)
     cells, walls = {}, {}
     for name, v_th in THRESHOLDS.items():
         store = out / "tasks" / f"kinetic_friction_{_slug(name)}"   # kept if interrupted
