@@ -100,10 +100,18 @@ def _digest(args) -> str:
     return hashlib.sha256(repr(args).encode()).hexdigest()
 
 
-def _quiet_interrupt() -> None:
+def _worker_start() -> None:
     """A local worker's start: Ctrl-C (SIGINT to the terminal's process group) ends an idle
-    worker without a traceback; a running simulation handles it itself (simulation.py)."""
+    worker without a traceback (a running simulation handles it itself: simulation.py), and on
+    Linux the worker is killed when the process that started it dies (kill PID, a crash), where
+    it would otherwise go on with its task as an orphan."""
     signal.signal(signal.SIGINT, lambda *_: sys.exit(130))
+    if sys.platform.startswith("linux"):
+        import ctypes
+        PR_SET_PDEATHSIG = 1
+        ctypes.CDLL(None).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+        if os.getppid() != multiprocessing.parent_process().pid:   # it died before this ran
+            os._exit(1)
 
 
 def _local(fn, tasks, jobs, marks, done, results) -> None:
@@ -114,7 +122,7 @@ def _local(fn, tasks, jobs, marks, done, results) -> None:
             return
         try:
             with ProcessPoolExecutor(min(jobs, len(todo)), mp_context=context,
-                                     initializer=_quiet_interrupt) as pool:
+                                     initializer=_worker_start) as pool:
                 futures = {pool.submit(_run, fn, t, marks): t[0] for t in todo}
                 for f in as_completed(futures):
                     done(futures[f], f.result())

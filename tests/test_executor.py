@@ -90,6 +90,25 @@ def test_a_killed_worker_has_its_task_run_again(tmp_path, slow_single):
     assert json.loads((out / "summary.json").read_text())["executor"]["rerun"]
 
 
+def test_the_workers_die_with_the_process_that_started_them(tmp_path):
+    # kill -9 of the sweep's own process: its workers do not go on as orphans
+    out = tmp_path / "orphans"
+    proc = subprocess.Popen([sys.executable, "-m", "taichirod.cli", "run", *SLOW, "--out", str(out),
+                             "--jobs", "2"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 300
+    while not list(out.glob("tasks/rods*/observables.csv")) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    workers = _workers(proc.pid)
+    assert len(workers) == 2
+    proc.kill()
+    proc.communicate(timeout=60)
+    deadline = time.monotonic() + 30
+    while any(Path(f"/proc/{w}").exists() for w in workers) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not any(Path(f"/proc/{w}/stat").exists() and Path(f"/proc/{w}/stat").read_text().split()[2] != "Z"
+                   for w in workers)
+
+
 def test_an_interrupted_sweep_resumes_its_unfinished_slices(tmp_path, slow_single):
     # Ctrl-C (SIGINT to the process group) once the one-rod slice has ended: the sweep keeps it
     # in DIR/tasks/, and run --resume runs only the other slice, merging into the files of a
