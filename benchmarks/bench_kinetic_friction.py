@@ -12,7 +12,8 @@ import time
 from pathlib import Path
 
 from taichirod.executor import run_tasks
-from taichirod.studies.kinetic_friction import THRESHOLDS, TOL
+from taichirod.studies.kinetic_friction import THRESHOLDS
+from taichirod.studies.phase_diagram import TOL
 from taichirod.studies.pushes import push_sweep
 
 ROOT = Path(__file__).resolve().parents[1]

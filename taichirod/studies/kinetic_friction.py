@@ -5,10 +5,10 @@ delta_x = 1e-4 b0, delta_t = 1e-7 (2 b0 / u): 500 u and 5 u), against the rule w
 threshold. The paper: the P boundary does not move (the slip is decided statically), and only
 the PS-CS boundary shifts, CS reaching larger mu at the small threshold.
 
-The speed threshold is an event that the implicit step must resolve: every diagram here runs
-at tol = TOL. With v_th = 5 u, at the default 1e-5 the strip at mu = 0.4 pushed in steps of
-0.05 goes CS at eps_y = 0.35 (x_end = 0.65 L), where AB2 (dt = 1e-7) and tol = 1e-7 keep it PS
-(x_end < 1e-3 L); at 1e-7 the cell (0.30, 0.275) slips, where AB2 and 1e-8 keep it P.
+The speed threshold is an event that the implicit step must resolve: the diagrams run at the
+phase diagram's tol (phase_diagram.TOL = 1e-8). There they agree with AB2 at dt = 1e-7 on every
+push checked (benchmarks/bench_kinetic_friction.py: states the same, x_end within 2e-4 L); at
+the default 1e-5, mu = 0.30 and 0.40 with v_th = 5 u slid to CS where AB2 holds P or PS.
 """
 from __future__ import annotations
 
@@ -16,14 +16,13 @@ from pathlib import Path
 
 from ..integrators.ab2 import PAPER_DT
 from ..model import B0_PAPER
-from .phase_diagram import MARK, draw, grid
+from .phase_diagram import MARK, TOL, draw, grid
 from .pushes import forget, push_sweep, write_rows
 
 DELTA_X_OVER_DELTA_T = 1e-4 * B0_PAPER / PAPER_DT
 """The SM's delta_x / delta_t [u]: its noise 1e-4 b0 over its AB2 step 1e-7 (2 b0 / u)."""
 THRESHOLDS = {"none": None, "dx/dt": DELTA_X_OVER_DELTA_T, "0.01 dx/dt": 0.01 * DELTA_X_OVER_DELTA_T}
 """The rule without a threshold (the main text) and the SM's two thresholds."""
-TOL = 1e-8
 QUICK = ((0.1, 0.4, 1.0), 0.05, 0.4)
 """--quick's (mu, d_eps, eps_max): a rod that goes CS (mu = 0.1) and two that go P -> PS."""
 COLUMNS = ["v_th", "v_th_over_u", "mu", "eps_y", "state", "x_end_over_L", "fx", "fy"]
