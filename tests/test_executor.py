@@ -31,12 +31,28 @@ def files(out: Path) -> dict:
     return {name: (out / name).read_bytes() for name in sorted(names)}
 
 
-@pytest.fixture(scope="module")
-def single(tmp_path_factory):
-    out = tmp_path_factory.mktemp("single") / "run"
-    p = taichirod("run", *SWEEP, "--out", str(out), "--jobs", "1")
+def one_process(tmp_path_factory, args) -> dict:
+    """The files of the sweep args run in one process."""
+    out = tmp_path_factory.mktemp("one") / "run"
+    p = taichirod("run", *args, "--out", str(out), "--jobs", "1")
     assert p.returncode == 0, p.stderr
     return files(out)
+
+
+def start(args, out: Path, until: str, **popen):
+    """A sweep over two workers started in the background, once out holds a file matching
+    until (the workers are stepping, or a slice has ended)."""
+    proc = subprocess.Popen([sys.executable, "-m", "taichirod.cli", "run", *args, "--out", str(out),
+                             "--jobs", "2"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, **popen)
+    deadline = time.monotonic() + 300
+    while not list(out.glob(until)) and time.monotonic() < deadline:
+        time.sleep(0.02)
+    return proc
+
+
+@pytest.fixture(scope="module")
+def single(tmp_path_factory):
+    return one_process(tmp_path_factory, SWEEP)
 
 
 @pytest.mark.parametrize("executor", ["local", "dask"])
@@ -68,19 +84,12 @@ def _workers(parent: int) -> list[int]:
 
 @pytest.fixture(scope="module")
 def slow_single(tmp_path_factory):
-    out = tmp_path_factory.mktemp("slow") / "run"
-    p = taichirod("run", *SLOW, "--out", str(out), "--jobs", "1")
-    assert p.returncode == 0, p.stderr
-    return files(out)
+    return one_process(tmp_path_factory, SLOW)
 
 
 def test_a_killed_worker_has_its_task_run_again(tmp_path, slow_single):
     out = tmp_path / "killed"
-    proc = subprocess.Popen([sys.executable, "-m", "taichirod.cli", "run", *SLOW, "--out",
-                             str(out), "--jobs", "2"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    deadline = time.monotonic() + 300
-    while not list(out.glob("tasks/rods*/observables.csv")) and time.monotonic() < deadline:
-        time.sleep(0.05)                                  # the workers are stepping
+    proc = start(SLOW, out, "tasks/rods*/observables.csv")
     workers = _workers(proc.pid)
     assert workers
     os.kill(workers[0], signal.SIGKILL)
@@ -92,12 +101,7 @@ def test_a_killed_worker_has_its_task_run_again(tmp_path, slow_single):
 
 def test_the_workers_die_with_the_process_that_started_them(tmp_path):
     # kill -9 of the sweep's own process: its workers do not go on as orphans
-    out = tmp_path / "orphans"
-    proc = subprocess.Popen([sys.executable, "-m", "taichirod.cli", "run", *SLOW, "--out", str(out),
-                             "--jobs", "2"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    deadline = time.monotonic() + 300
-    while not list(out.glob("tasks/rods*/observables.csv")) and time.monotonic() < deadline:
-        time.sleep(0.05)
+    proc = start(SLOW, tmp_path / "orphans", "tasks/rods*/observables.csv")
     workers = _workers(proc.pid)
     assert len(workers) == 2
     proc.kill()
@@ -114,12 +118,7 @@ def test_an_interrupted_sweep_resumes_its_unfinished_slices(tmp_path, slow_singl
     # in DIR/tasks/, and run --resume runs only the other slice, merging into the files of a
     # run never stopped
     out = tmp_path / "stopped"
-    proc = subprocess.Popen([sys.executable, "-m", "taichirod.cli", "run", *SLOW, "--out", str(out),
-                             "--jobs", "2"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            start_new_session=True)
-    deadline = time.monotonic() + 300
-    while not list(out.glob("tasks/done/*.json")) and time.monotonic() < deadline:
-        time.sleep(0.02)
+    proc = start(SLOW, out, "tasks/done/*.json", start_new_session=True)
     os.killpg(proc.pid, signal.SIGINT)
     _, err = proc.communicate(timeout=600)
     assert proc.returncode == 130, err
