@@ -126,8 +126,8 @@ FIGURES = {
                         "taichirod.studies.slip_hysteresis:slip_hysteresis"),
     "shapes": ("the pinned shape (0.10, 1.0) against the exact elastica, the critical P state "
                "(0.35, 1.0), examples of P, PS, CS (Fig. 4(a, b))", "taichirod.studies.shapes:shapes"),
-    "gravity": ("L / L_g from 0 to 20 at mu = 0.2, N = 100, pushed to eps_y = 0.5 in 2D, 3D and "
-                "continuously: where the strip slips, folds and loops (Fig. 4(f))",
+    "gravity": ("L / L_g from 0 to 20 at mu = 0.2, N = 100, pushed to eps_y = 0.5 in 2D, 3D, "
+                "continuously and at u / 10: where the strip slips, folds and loops (Fig. 4(f))",
                 "taichirod.studies.gravity:gravity"),
     "kinetic-friction": ("the push phase diagram with static friction only below a speed v_th: none, "
                          "delta_x / delta_t and 0.01 delta_x / delta_t (the SM's kinetic friction figure)",
@@ -370,7 +370,8 @@ def parser() -> argparse.ArgumentParser:
                      help="write DIR/checkpoint.npz after each T of simulated time [2 b0 / u] (at "
                      "the end of the window of steps that passes it); SIGINT and SIGTERM write one too")
     run.add_argument("--resume", metavar="DIR", help="go on with the run in DIR from its last "
-                     "checkpoint, bit for bit as if it had not stopped (no scene, no --set)")
+                     "checkpoint, bit for bit as if it had not stopped (no scene, no --set); an "
+                     "interrupted sweep: run its unfinished slices and merge")
     _executor_flags(run)
     run.add_argument("--arch", **ARCH)
     run.set_defaults(func=cmd_run)
