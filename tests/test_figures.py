@@ -105,7 +105,7 @@ def test_kinetic_friction_leaves_the_p_boundary_where_it_is(tmp_path):
     # the P cells are those of the rule without a threshold for every v_th (the slip is decided
     # statically: a pinned bead does not move); v_th = delta_x / delta_t (500 u, above any
     # speed of the push) gives the same diagram; at 0.01 delta_x / delta_t (5 u) a cell may
-    # only change between the slipped states PS and CS.
+    # only change between the slipped states PS and CS (quick: two rods, P -> PS).
     summary = kinetic_friction.kinetic_friction(tmp_path, quick=True)
     rows = read(tmp_path / "kinetic_friction.csv")
     assert list(rows[0]) == kinetic_friction.COLUMNS
@@ -114,7 +114,7 @@ def test_kinetic_friction_leaves_the_p_boundary_where_it_is(tmp_path):
         states.setdefault(r["v_th"], {})[(r["mu"], r["eps_y"])] = r["state"]
     none, fast, slow = (states[k] for k in kinetic_friction.THRESHOLDS)
     assert {k for k, s in none.items() if s == "P"} == {k for k, s in slow.items() if s == "P"}
-    assert fast == none and {"P", "PS", "CS"} <= set(none.values())
+    assert fast == none and {"P", "PS"} <= set(none.values())
     assert all({none[k], slow[k]} <= {"PS", "CS"} for k in none if none[k] != slow[k])
     assert summary["same_P"]
 

@@ -64,7 +64,8 @@ def discretization(out, quick: bool = False, progress: bool = False, parallel: d
     out.mkdir(parents=True, exist_ok=True)
     Ns = (15, 20, 30, 60) if quick else (10, 15, 20, 30, 60, 120, 240)
     store = out / "tasks" / "discretization"
-    tasks = [(f"{name}_N{N}", (N, *SERIES[name])) for name in SERIES for N in Ns]
+    tasks = [(f"{name}_N{N}", (N, *SERIES[name])) for name in SERIES for N in Ns
+             if not (quick and name == "second_order_stiff" and N < 30)]   # --quick: its floor only
     rows, _, _ = run_tasks(pinned, tasks, store=store, **(parallel or {"jobs": 1}))
     write_rows(out / "discretization.csv", rows, COLUMNS)
     forget(store)

@@ -23,8 +23,9 @@ DELTA_X_OVER_DELTA_T = 1e-4 * B0_PAPER / PAPER_DT
 """The SM's delta_x / delta_t [u]: its noise 1e-4 b0 over its AB2 step 1e-7 (2 b0 / u)."""
 THRESHOLDS = {"none": None, "dx/dt": DELTA_X_OVER_DELTA_T, "0.01 dx/dt": 0.01 * DELTA_X_OVER_DELTA_T}
 """The rule without a threshold (the main text) and the SM's two thresholds."""
-QUICK = ((0.1, 0.4, 1.0), 0.05, 0.4)
-"""--quick's (mu, d_eps, eps_max): a rod that goes CS (mu = 0.1) and two that go P -> PS."""
+QUICK = ((0.4, 1.0), 0.05, 0.4)
+"""--quick's (mu, d_eps, eps_max): two rods that go P -> PS (a sliding rod with the threshold
+takes 30-80 s at TOL: the slip's length with v_th is tests/test_implicit.py's)."""
 COLUMNS = ["v_th", "v_th_over_u", "mu", "eps_y", "state", "x_end_over_L", "fx", "fy"]
 
 
