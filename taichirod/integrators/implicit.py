@@ -352,15 +352,15 @@ class BackwardEuler:
             t = tangential(self.f_int[r, i])               # T~
             t_mag = t.norm()
             y = x[r, i][1]
-            v = tangential(x[r, i] - self.xn[r, i]) / dt   # in-plane speed over the step
-            slow = True                                    # it may stick
-            if ti.static(use_v_th):
-                slow = v.norm() < v_th
             old = mode[r, i]
             new = FREE
             if y < y_c and old == THRESHOLD and self.visited[r, i] & ENTERED:
                 new = THRESHOLD                            # entered this step: it stays
             elif y < y_c:
+                v = tangential(x[r, i] - self.xn[r, i]) / dt   # in-plane speed over the step
+                slow = True                                # it may stick
+                if ti.static(use_v_th):
+                    slow = v.norm() < v_th
                 mu_n = self.state.mu[r] * lj_normal(y, eps, sig)
                 slack = SET_TOL * mu_n                     # no flips on round-off at mu N
                 new = old

@@ -87,7 +87,7 @@ def gravity(out, quick: bool = False, progress: bool = False, parallel: dict | N
     for reading in order:
         sel = [r for r in rows if r["reading"] == reading]
         if sel:
-            wall = sum(p["wall_s"] for p, t in zip(parts, tasks) if t[1][2][0] == reading)
+            wall = sum(p["wall_s"] for p in parts if p["reading"] == reading)
             summary[reading] = {**first_folds(sel), "wall_s": round(wall, 1)}
     write_rows(out / "gravity.csv", rows, COLUMNS)
     forget(store)
@@ -96,7 +96,7 @@ def gravity(out, quick: bool = False, progress: bool = False, parallel: dict | N
 
 
 def reading_slice(G, rods: range, options: tuple, progress: bool = False) -> dict:
-    """A task: the rods of L / L_g = G of one reading; their rows and the wall time."""
+    """A task: the rods of L / L_g = G of one reading; the reading, their rows and the wall time."""
     reading, N, top, d_eps = options
     dim, kind, speed = READINGS[reading]
     model = paper_model(N=N, dim=dim, mu=(MU,) * len(G), L_over_Lg=G, k_ex=K_EX)
@@ -104,7 +104,7 @@ def reading_slice(G, rods: range, options: tuple, progress: bool = False) -> dic
     segments = make_protocol(kind, model.L, speed * model.u, top, d_eps, 0.5)
     t0 = time.perf_counter()
     Simulation(model, segments, integrator="implicit", observers=[folds]).run(progress=progress)
-    return {"rows": folds.rows, "wall_s": time.perf_counter() - t0}
+    return {"reading": reading, "rows": folds.rows, "wall_s": time.perf_counter() - t0}
 
 
 def first_folds(rows) -> dict:

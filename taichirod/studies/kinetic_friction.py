@@ -37,16 +37,16 @@ def kinetic_friction(out, quick: bool = False, progress: bool = False, parallel:
     out.mkdir(parents=True, exist_ok=True)
     mu, d_eps, eps_max = QUICK if quick else grid(False)
     cells, walls = {}, {}
-    for name, v_th in THRESHOLDS.items():
-        store = out / "tasks" / f"kinetic_friction_{_slug(name)}"   # kept if interrupted
+    stores = {name: out / "tasks" / f"kinetic_friction_{_slug(name)}" for name in THRESHOLDS}  # kept
+    for name, v_th in THRESHOLDS.items():                                               # if interrupted
         rows, model, walls[name] = push_sweep(mu, kind="push", eps_max=eps_max, d_eps=d_eps,
-                                              progress=progress, parallel=parallel, store=store,
+                                              progress=progress, parallel=parallel, store=stores[name],
                                               integrator_options={"tol": TOL},
                                               **({} if v_th is None else {"v_th": v_th}))
         cells[name] = [{**r, "v_th": name, "v_th_over_u": v_th if v_th else float("inf")} for r in rows]
     write_rows(out / "kinetic_friction.csv", [r for rows in cells.values() for r in rows], COLUMNS)
-    for name in THRESHOLDS:
-        forget(out / "tasks" / f"kinetic_friction_{_slug(name)}")
+    for store in stores.values():
+        forget(store)
     plot(cells, out / "kinetic_friction.png")
     states = {name: {(r["mu"], r["eps_y"]): r["state"] for r in rows} for name, rows in cells.items()}
     base = states["none"]
