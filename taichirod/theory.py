@@ -24,6 +24,7 @@ from functools import cached_property, lru_cache
 import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq, fsolve
+from scipy.special import ellipe, ellipeinc, ellipk, ellipkinc
 
 # ---------------------------------------------------------------- linear theory
 #: root of tan(q) = q in (pi, 3 pi/2): q = sqrt(f_y) of the linear theory (~4.4934)
@@ -145,19 +146,10 @@ def _make(eps, p):
 
 @lru_cache(maxsize=None)
 def eps_areal_contact() -> float:
-    """Strain at which the tip angle reaches |theta(1)| = pi/2 (areal contact begins).
-
-    Solved directly: unknowns (theta'(0), f_x, f_y) with theta'(1) = 0,
-    int sin theta = 0 and theta(1) = -pi/2; then eps_y = int_0^1 (1 - cos theta).
-    """
-    def res(p):
-        th, k, sx, _, _ = _shoot(*p).y[:, -1]
-        return [k, sx, th + 0.5 * np.pi]
-
-    p = fsolve(res, _solve_params(0.3), xtol=1e-13)
-    if np.max(np.abs(res(p))) > 1e-9:
-        raise RuntimeError("areal-contact limit did not converge")
-    return float(_shoot(*p).y[3, -1])
+    """Strain at which the tip angle reaches |theta(1)| = pi/2 (areal contact begins): in the
+    closed form below, theta(1) = -a - beta = -pi/2 with the amplitude a = 2 asin(k)."""
+    k = _bisect(lambda k: 2.0 * np.arcsin(k) + _beta(k) - 0.5 * np.pi, np.array(1e-9), np.array(0.9))
+    return float(_strain(k)[0])
 
 
 def _check_eps(eps):
@@ -174,31 +166,65 @@ def solve_pinned(eps_y: float) -> PinnedElastica:
 
 
 def mu_c_curve(eps_values):
-    """Exact mu_c = f_x/f_y for an array of strains (same shape).
+    """Exact mu_c = f_x/f_y for an array of strains (same shape), in closed form (below).
 
     0 at eps_y = 0 (straight strip), NaN for eps_y < 0 or eps_y >= eps_areal_contact().
-    Uses continuation (secant predictor) along the sorted strains.
     """
     eps = np.asarray(eps_values, dtype=float)
-    out = np.full(eps.shape, np.nan)
-    flat, res = eps.ravel(), out.reshape(-1)
-    res[flat == 0.0] = 0.0
-    e_max = eps_areal_contact()
-    hist = []  # (eps, params) of the last two solutions
-    for i in np.argsort(flat):
-        e = flat[i]
-        if not 0.0 < e < e_max:
-            continue
-        if len(hist) == 2:
-            (e0, p0), (e1, p1) = hist
-            guess = p1 + (p1 - p0) * (e - e1) / (e1 - e0) if e1 != e0 else p1
-        else:
-            guess = hist[-1][1] if hist else None
-        p = (_newton(e, guess) if guess is not None else None)
-        p = p if p is not None else _solve_params(e)
-        hist = (hist + [(e, p)])[-2:]
-        res[i] = p[1] / p[2]
+    out = np.where(eps == 0.0, 0.0, np.nan)
+    inside = (eps > 0.0) & (eps < eps_areal_contact())
+    target = eps[inside]
+    k = _bisect(lambda k: _strain(k)[0] - target, np.full(target.shape, 1e-9), np.full(target.shape, 0.9))
+    out[inside] = np.tan(_strain(k)[1])
     return out
+
+
+# The pinned elastica in closed form. With beta = atan(f_x / f_y) and psi = theta + beta the
+# shape equation is a pendulum, psi'' = -F sin(psi), F = |f|; the moment-free tip is a turning
+# point, and the branch rises from psi(0) = beta to the amplitude a and falls to psi(1) = -a:
+# sin(psi / 2) = k sn(u, k), k = sin(a / 2), u = sqrt(F) tau + u0 running from
+# u0 = F(phi0, k) (sin phi0 = sin(beta / 2) / k) to 3K(k), so sqrt(F) = 3K - u0. Over it
+# int cos(psi) du = [2 E(am u, k) - u] and int sin(psi) du = 2k [-cn u] (Byrd & Friedman
+# 1971), and the pinned tip's int sin(theta) = 0, int cos(theta) = 1 - eps_y give
+# tan(beta) = I_s / I_c and eps_y = 1 - (I_c cos(beta) + I_s sin(beta)) / sqrt(F).
+def _pendulum(beta, k):
+    """(I_c, I_s, sqrt(F)): int cos(psi) du and int sin(psi) du over the branch, and its length in u."""
+    m = k * k
+    phi0 = np.arcsin(np.clip(np.sin(0.5 * beta) / k, -1.0, 1.0))
+    u0 = ellipkinc(phi0, m)
+    i_c = 6.0 * ellipe(m) - 3.0 * ellipk(m) - 2.0 * ellipeinc(phi0, m) + u0
+    return i_c, 2.0 * k * np.cos(phi0), 3.0 * ellipk(m) - u0
+
+
+def _beta(k):
+    """The force angle beta(k) in (0, 2 asin k) at which int sin(theta) = 0: bisection to a
+    bracket of 2^-8 of the range, then secant steps from its ends (the gap is smooth there)."""
+    def gap(b):
+        i_c, i_s, _ = _pendulum(b, k)
+        return b - np.arctan2(i_s, i_c)
+    lo, hi = _bisect(gap, np.zeros_like(k), 2.0 * np.arcsin(k), steps=8, bracket=True)
+    g_lo, g_hi = gap(lo), gap(hi)
+    for _ in range(4):
+        b = hi - g_hi * (hi - lo) / np.where(g_hi != g_lo, g_hi - g_lo, np.inf)
+        lo, g_lo, hi, g_hi = hi, g_hi, b, gap(b)
+    return hi
+
+
+def _strain(k):
+    """(eps_y, beta) of the branch of modulus k."""
+    beta = _beta(k)
+    i_c, i_s, root_f = _pendulum(beta, k)
+    return 1.0 - (i_c * np.cos(beta) + i_s * np.sin(beta)) / root_f, beta
+
+
+def _bisect(fun, lo, hi, steps: int = 60, bracket: bool = False):
+    """Elementwise root of an increasing fun between lo (fun < 0) and hi (fun > 0), or with
+    bracket its last (lo, hi)."""
+    for _ in range(steps):
+        mid = 0.5 * (lo + hi)
+        up = fun(mid) > 0.0
+        lo, hi = np.where(up, lo, mid), np.where(up, mid, hi)
+    return (lo, hi) if bracket else 0.5 * (lo + hi)
 
 
 def distance_to_curve(points_xy, curve_xy):

@@ -132,7 +132,8 @@ def test_areal_contact_limit():
 
 
 def test_mu_c_curve():
-    # Exact mu_c(eps) = f_x/f_y: continuation agrees with single solves; 0 at eps=0, NaN
+    # Exact mu_c(eps) = f_x/f_y: the closed form (elliptic integrals) agrees with the shooting
+    # solves (solve_pinned, DOP853 at rtol 1e-11); 0 at eps=0, NaN
     # outside the pinned range; ~ Eq. (3) at small eps.
     ea = T.eps_areal_contact()
     eps = np.array([0.3, 0.0, 1e-4, 0.1, ea + 0.01, 0.2, -0.1, 0.05])
