@@ -35,6 +35,7 @@ from ..forces import build_terms, compose
 from ..forces.substrate import coulomb, lj_normal, lj_stiffness, tangential
 from ..friction import FREE, SLIP, STICK, THRESHOLD
 from .contact_jacobian import ContactJacobian
+from .friction_events import NONE, FrictionEvents
 
 CHATTER = 1e-2   # an inconsistent friction set is taken at dt <= CHATTER dt_cap
 NEWTON_TOL = 1e-8  # Newton stops when no bead moves more than this [b0]
@@ -77,6 +78,9 @@ class Count(IntEnum):
     SHIFTED = 11              # incremental.py: Hessians shifted (Levenberg-Marquardt), indefinite
     ESCAPED = 12              # incremental.py: moves off a saddle down its unstable mode
     HESSIANS = 13             # incremental.py: Hessians factored (modified Newton keeps them)
+    REJECTED_EVENT = 14       # a bead's friction mode switched within a step above event_tol
+    EVENTS = 15               # accepted steps (at most event_tol long) holding switches
+    EVENT_STEPS = 16          # attempts spent on them: REJECTED_EVENT, the approaches, EVENTS
 
 
 @ti.data_oriented
@@ -86,7 +90,7 @@ class BackwardEuler:
     pair_friction = False   # friction between string and string: the incremental solver's only
 
     def __init__(self, model, state, tol: float = 1e-5, dt_init: float | None = None,
-                 dt_cap: float | None = None, max_newton: int = 12):
+                 dt_cap: float | None = None, max_newton: int = 12, event_tol: float = 0.0):
         if model.terms.self_friction and not self.pair_friction:
             raise ValueError(f"self_contact.mu: the {self.name} integrator has no friction between "
                              f"string and string; use incremental or ab2, or self_contact.mu = 0")
@@ -142,6 +146,7 @@ class BackwardEuler:
         self.dt_cap = tau_b / 400.0 if dt_cap is None else dt_cap
         self.h.fill(self.dt_cap * 1e-3 if dt_init is None else dt_init)
         self.max_newton = max_newton
+        self.events = FrictionEvents(R, N, event_tol)       # event_tol 0: switches not located
 
     def dt_max(self) -> float:
         return math.inf                                     # no stability bound
@@ -511,6 +516,7 @@ class BackwardEuler:
                 if ti.static(use_v_th):
                     slow = v.norm() < v_th
                 mu_n = self.state.mu[r] * lj_normal(y, eps, sig)
+                self.events.record(r, i, old, t_mag - mu_n)
                 slack = SET_TOL * mu_n                     # no flips on round-off at mu N
                 new = old
                 if old == FREE:
@@ -688,56 +694,89 @@ class BackwardEuler:
 
     @ti.func
     def _end_attempt(self, r, dt, t, duration, clamp_v, ok, failed) -> ti.f64:
-        """Accept the attempt's step (its local error below tol L) and size the next one, or
-        reject it and shrink it; returns the time advanced in the window."""
-        x, v, n_free = ti.static(self.state.x, self.state.v, self.state.n_free)
-        N, L, y_c = ti.static(self.model.N, self.model.L, self.y_c)
-        tol, cap = self.tol * L, self.dt_cap
+        """Accept the attempt's step (its local error below tol L, and no friction switch in it
+        unless it is at most event_tol long) and size the next one, or reject it and shrink it;
+        returns the time advanced in the window."""
+        x, n_free = ti.static(self.state.x, self.state.n_free)
+        N, events = ti.static(self.model.N), self.events
+        tol = self.tol * self.model.L
         err, worst = 0.0, 0
         if ok != Step.FAILED:
             err, worst = self._error(r, dt)
+        switches = 0
+        if ti.static(events.tol > 0.0):
+            switches = events.count(r, self.mode, n_free[r])
         done = t
         if self.h[r] < self.step_floor:                    # collapsed (dt: cut by the window)
             self.stalled[r] = 1
             done = duration
-        elif ok != Step.FAILED and err <= tol:
+        elif ok != Step.FAILED and err <= tol and (switches == 0 or dt <= events.tol):
             done = t + dt
-            for i in range(n_free[r]):
-                v[r, i] = (x[r, i] - self.xn[r, i]) / dt
-            self.state.release(r, clamp_v)
-            self.longest[r] = ti.max(self.longest[r], dt)
-            grow = 4.0
-            if err > 0.0:
-                grow = ti.min(4.0, 0.9 * ti.sqrt(tol / err))
-            if self.cut[r] != 0:                           # the step after a rejection: no growth
-                grow = ti.min(grow, 1.0)
-                self.cut[r] = 0
-            if dt < self.h[r]:
-                self.counts[r, Count.TRUNCATED] += 1
-            self.h[r] = ti.min(cap, ti.max(self.h[r], dt) * ti.max(grow, 0.2))
-            self.counts[r, Count.ACCEPTED] += 1
-            if ok == Step.CHATTER:
-                self.counts[r, Count.CHATTER] += 1
+            self._accept(r, dt, clamp_v, err, ok, switches)
         else:
-            shrink = 0.25
-            if failed == Count.REJECTED_UNSTABLE:
-                shrink = 0.5
-            elif ok != Step.FAILED:
-                shrink = ti.max(0.2, 0.9 * ti.sqrt(tol / err))
-                failed = Count.REJECTED_ERROR
-                if self.xn[r, worst][1] < y_c or x[r, worst][1] < y_c:
-                    self.counts[r, Count.ERROR_AT_SUBSTRATE] += 1
-                if worst >= n_free[r] - 3:
-                    self.counts[r, Count.ERROR_AT_FEED] += 1
-            self.counts[r, failed] += 1
-            self.cause[r] = failed
-            self.culprit[r] = worst if failed == Count.REJECTED_ERROR else -1
-            self.cut[r] = 1
             for i in range(N):
                 x[r, i] = self.xn[r, i]
-            self._leave_threshold(r)
-            self.h[r] = dt * shrink
+            if ok != Step.FAILED and err <= tol:           # a switch within a longer step
+                self.counts[r, Count.REJECTED_EVENT] += 1
+                self.counts[r, Count.EVENT_STEPS] += 1
+                self.h[r] = events.retry(r, dt, self.h[r], self.mode, n_free[r])
+            else:
+                self._shrink(r, dt, err, worst, ok, failed)
+                self._leave_threshold(r)
         return done
+
+    @ti.func
+    def _accept(self, r, dt, clamp_v, err, ok, switches):
+        """Take the attempt's step: the velocities, the feed's release, the next step size (grown
+        by the error estimate but not right after a rejection; after a friction switch,
+        friction_events') and the counts."""
+        x, v, n_free = ti.static(self.state.x, self.state.v, self.state.n_free)
+        tol, cap, events = self.tol * self.model.L, self.dt_cap, self.events
+        for i in range(n_free[r]):
+            v[r, i] = (x[r, i] - self.xn[r, i]) / dt
+        self.state.release(r, clamp_v)
+        self.longest[r] = ti.max(self.longest[r], dt)
+        grow = 4.0
+        if err > 0.0:
+            grow = ti.min(4.0, 0.9 * ti.sqrt(tol / err))
+        if self.cut[r] != 0:                               # the step after a rejection: no growth
+            grow = ti.min(grow, 1.0)
+            self.cut[r] = 0
+        if dt < self.h[r]:
+            self.counts[r, Count.TRUNCATED] += 1
+        h = ti.min(cap, ti.max(self.h[r], dt) * ti.max(grow, 0.2))
+        if ti.static(events.tol > 0.0):
+            if switches > 0:
+                self.counts[r, Count.EVENTS] += 1
+            if switches > 0 or events.pending[r] != NONE:
+                self.counts[r, Count.EVENT_STEPS] += 1
+            h = ti.min(cap, events.after(r, switches, h))
+            events.keep(r, self.mode, self.model.N)
+        self.h[r] = h
+        self.counts[r, Count.ACCEPTED] += 1
+        if ok == Step.CHATTER:
+            self.counts[r, Count.CHATTER] += 1
+
+    @ti.func
+    def _shrink(self, r, dt, err, worst, ok, failed):
+        """A rejected attempt (not at a friction switch): its cause counted, the step shrunk."""
+        x, n_free, y_c = ti.static(self.state.x, self.state.n_free, self.y_c)
+        tol = self.tol * self.model.L
+        shrink = 0.25
+        if failed == Count.REJECTED_UNSTABLE:
+            shrink = 0.5
+        elif ok != Step.FAILED:
+            shrink = ti.max(0.2, 0.9 * ti.sqrt(tol / err))
+            failed = Count.REJECTED_ERROR
+            if self.xn[r, worst][1] < y_c or x[r, worst][1] < y_c:
+                self.counts[r, Count.ERROR_AT_SUBSTRATE] += 1
+            if worst >= n_free[r] - 3:
+                self.counts[r, Count.ERROR_AT_FEED] += 1
+        self.counts[r, failed] += 1
+        self.cause[r] = failed
+        self.culprit[r] = worst if failed == Count.REJECTED_ERROR else -1
+        self.cut[r] = 1
+        self.h[r] = dt * shrink
 
     @ti.kernel
     def _advance(self, duration: ti.f64, clamp_v: ti.f64, attempts: ti.i32) -> ti.i32:
