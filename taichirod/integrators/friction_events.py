@@ -1,25 +1,26 @@
 """Friction events of the implicit integrator, located in time instead of out-stepped.
 
-A touching bead's friction mode (friction.py) switches where g = |T~| - mu N changes sign
-(stick -> slip, slip -> stick, SM Eq. 9), or from sticking onto the threshold |T~| = mu N and
-off it back to sticking. A step
-across a switch has a kink inside, which the local error estimate does not see (implicit._error
-leaves those beads out), so the switch would be placed anywhere within the step. Here a step
-whose solution has a touching bead stuck where it slid at the last accepted state, or sliding
-where it stuck, is accepted
-only if it is at most event_tol long. A longer one is rejected and retried up to the switch, its
-instant estimated by linear interpolation of g between the accepted state and the step's solve
-in the old mode (regula falsi; halving where g does not bracket it: the threshold's modes); the
-step after that approach, event_tol long, holds the switch. Then the step size returns to the
-one before the event, instead of shrinking every step to a tolerance that must hold everywhere.
+A touching bead's friction mode (friction.py) switches between sticking and sliding where its
+switching function g changes sign: g = |T~| - mu N for a stuck or slipping bead (stick -> slip,
+slip -> stick, SM Eq. 9, or from sticking onto the threshold |T~| = mu N), and g = v . e, its
+speed along its direction, for a bead sliding on the threshold (it sticks once that turns back).
+Backward Euler applies the friction mode of the step's end over the whole step, so a step that
+holds a switch places it at the step's start; the local error estimate does not see that kink
+(implicit._error leaves those beads out). Here the switch's instant is estimated by linear
+interpolation of g between the accepted state and the step's solve in the old mode (zero if g
+was already past the switch, one half where g does not bracket it), and the step is taken only
+if that instant lies within event_tol of its start. Otherwise it is retried from the accepted
+state's modes up to event_tol / 2 before the estimate (regula falsi), and the step after that
+approach, at the size before the event, holds the switch near its start. The step size does not
+shrink to a tolerance that must hold everywhere.
 """
 import taichi as ti
 
-from ..friction import FREE, SLIP, STICK
+from ..friction import FREE, STICK
 
-NONE, APPROACH, WINDOW = 0, 1, 2
-"""pending[r]: no event located; stepping up to its estimated instant; the step that should hold it."""
-THETA = (0.02, 0.9)   # the estimated fraction of a step at which the switch falls is clipped to this
+NONE, APPROACH = 0, 1
+"""pending[r]: no event being located; stepping up to one (h_resume holds the step size before it)."""
+THETA_MAX = 0.9   # the estimated fraction of a step at which a switch falls is at most this (halving: 0.5)
 
 
 @ti.data_oriented
@@ -27,11 +28,11 @@ class FrictionEvents:
     def __init__(self, R: int, N: int, event_tol: float):
         self.tol = event_tol                                 # [2 b0 / u]
         self.mode_acc = ti.field(ti.i32, shape=(R, N))      # the friction mode at the last accepted state
-        self.g_acc = ti.field(ti.f64, shape=(R, N))         # g = |T~| - mu N there
+        self.g_acc = ti.field(ti.f64, shape=(R, N))         # its switching function g there
         self.g_old = ti.field(ti.f64, shape=(R, N))         # g at the last solve in that mode
         self.g_end = ti.field(ti.f64, shape=(R, N))         # g at the last check of the friction set
         self.h_resume = ti.field(ti.f64, shape=R)           # the step size before the event
-        self.pending = ti.field(ti.i32, shape=R)            # NONE, APPROACH, WINDOW
+        self.pending = ti.field(ti.i32, shape=R)            # NONE, APPROACH
 
     @ti.func
     def record(self, r, i, mode, g):
@@ -57,48 +58,38 @@ class FrictionEvents:
         return k
 
     @ti.func
-    def fraction(self, r, modes: ti.template(), n) -> ti.f64:
+    def instant(self, r, modes: ti.template(), n) -> ti.f64:
         """The earliest estimated instant of the attempt's switches, a fraction of its step."""
-        theta = 1.0
+        theta = THETA_MAX
         for i in range(n):
             if self.switched(r, i, modes[r, i]):
-                g0, g1, was = self.g_acc[r, i], self.g_old[r, i], self.mode_acc[r, i]
+                g0, g1 = self.g_acc[r, i], self.g_old[r, i]
+                sign = 1.0 if self.mode_acc[r, i] == STICK else -1.0   # g's sign once switched
                 th = 0.5
-                if (was == STICK or was == SLIP) and g0 * g1 < 0.0 and ti.abs(g0) < 1e30:
+                if sign * g0 >= 0.0:
+                    th = 0.0                               # past the switch already
+                elif sign * g1 > 0.0 and ti.abs(g0) < 1e30:
                     th = g0 / (g0 - g1)
                 theta = ti.min(theta, th)
-        return ti.min(THETA[1], ti.max(THETA[0], theta))
+        return theta
 
     @ti.func
-    def retry(self, r, dt, h, modes: ti.template(), n) -> ti.f64:
-        """The attempt dt > tol held a switch: the modes go back to the accepted state's (the
-        retry solves from it, so g_old is g there), and the next step size is returned, up to
-        just before the switch's estimated instant (or the window onto it, if that is nearer
-        than tol)."""
+    def retry(self, r, dt, h, theta, modes: ti.template(), n) -> ti.f64:
+        """The attempt dt held a switch at theta dt > tol: the modes go back to the accepted
+        state's (the retry solves from it, so that g_old is g in those modes), and the next step
+        size is returned, up to tol / 2 before the switch's estimated instant."""
         if self.pending[r] == NONE:
             self.h_resume[r] = ti.max(h, dt)
         self.pending[r] = APPROACH
-        to_event = self.fraction(r, modes, n) * dt
         for i in range(n):
             modes[r, i] = self.mode_acc[r, i]
-        step = to_event - 0.5 * self.tol
-        if to_event <= self.tol:
-            step = self.tol
-        return step
+        return theta * dt - 0.5 * self.tol
 
     @ti.func
-    def after(self, r, switches, h) -> ti.f64:
-        """A step was accepted (switches: how many beads switched in it, then at dt <= tol): the
-        next step size, from h, the error control's."""
-        state = self.pending[r]
-        if switches > 0:
-            if state != NONE:
-                h = ti.max(h, self.h_resume[r])
-            self.pending[r] = NONE
-        elif state == APPROACH:
-            h = ti.min(h, self.tol)
-            self.pending[r] = WINDOW
-        elif state == WINDOW:                              # the switch came later than estimated
+    def after(self, r, h) -> ti.f64:
+        """A step was accepted: the next step size, from h, the error control's (after an
+        approach: at least the size before the event)."""
+        if self.pending[r] != NONE:
             h = ti.max(h, self.h_resume[r])
             self.pending[r] = NONE
         return h

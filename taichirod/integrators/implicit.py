@@ -38,6 +38,7 @@ from .contact_jacobian import ContactJacobian
 from .friction_events import NONE, FrictionEvents
 
 CHATTER = 1e-2   # an inconsistent friction set is taken at dt <= CHATTER dt_cap
+EVENT_TOL = 1e-6   # friction switches are located within this time [2 b0 / u] (friction_events.py)
 NEWTON_TOL = 1e-8  # Newton stops when no bead moves more than this [b0]
 SET_TOL = 1e-9     # slack of the friction-set checks: relative on mu N, absolute on v [u]
 QUANTUM = 1e-5   # the time unit in which the simulation loop hands out durations [2 b0 / u]
@@ -78,8 +79,8 @@ class Count(IntEnum):
     SHIFTED = 11              # incremental.py: Hessians shifted (Levenberg-Marquardt), indefinite
     ESCAPED = 12              # incremental.py: moves off a saddle down its unstable mode
     HESSIANS = 13             # incremental.py: Hessians factored (modified Newton keeps them)
-    REJECTED_EVENT = 14       # a bead's friction mode switched within a step above event_tol
-    EVENTS = 15               # accepted steps (at most event_tol long) holding switches
+    REJECTED_EVENT = 14       # a bead switched between sticking and sliding beyond event_tol into the step
+    EVENTS = 15               # accepted steps holding such switches (within event_tol of their start)
     EVENT_STEPS = 16          # attempts spent on them: REJECTED_EVENT, the approaches, EVENTS
 
 
@@ -90,7 +91,7 @@ class BackwardEuler:
     pair_friction = False   # friction between string and string: the incremental solver's only
 
     def __init__(self, model, state, tol: float = 1e-5, dt_init: float | None = None,
-                 dt_cap: float | None = None, max_newton: int = 12, event_tol: float = 0.0):
+                 dt_cap: float | None = None, max_newton: int = 12, event_tol: float = EVENT_TOL):
         if model.terms.self_friction and not self.pair_friction:
             raise ValueError(f"self_contact.mu: the {self.name} integrator has no friction between "
                              f"string and string; use incremental or ab2, or self_contact.mu = 0")
@@ -146,7 +147,7 @@ class BackwardEuler:
         self.dt_cap = tau_b / 400.0 if dt_cap is None else dt_cap
         self.h.fill(self.dt_cap * 1e-3 if dt_init is None else dt_init)
         self.max_newton = max_newton
-        self.events = FrictionEvents(R, N, event_tol)       # event_tol 0: switches not located
+        self.events = FrictionEvents(R, N, event_tol)       # 0: not located (the old control)
 
     def dt_max(self) -> float:
         return math.inf                                     # no stability bound
@@ -508,6 +509,8 @@ class BackwardEuler:
             y = x[r, i][1]
             old = mode[r, i]
             new = FREE
+            if y < y_c:
+                self._switching(r, i, old, t_mag, dt)
             if y < y_c and old == THRESHOLD and self.visited[r, i] & ENTERED:
                 new = THRESHOLD                            # entered this step: it stays
             elif y < y_c:
@@ -516,7 +519,6 @@ class BackwardEuler:
                 if ti.static(use_v_th):
                     slow = v.norm() < v_th
                 mu_n = self.state.mu[r] * lj_normal(y, eps, sig)
-                self.events.record(r, i, old, t_mag - mu_n)
                 slack = SET_TOL * mu_n                     # no flips on round-off at mu N
                 new = old
                 if old == FREE:
@@ -544,6 +546,16 @@ class BackwardEuler:
                 mode[r, i] = new
                 self.visited[r, i] |= 1 << new
         return changed
+
+    @ti.func
+    def _switching(self, r, i, mode, t_mag, dt):
+        """Record bead i's switching function (friction_events) at the iterate, solved with it
+        in ``mode``: |T~| - mu N, or on the threshold its speed along its direction."""
+        x, eps, sig = ti.static(self.state.x, self.model.eps_LJ, self.model.sigma)
+        g = t_mag - self.state.mu[r] * lj_normal(x[r, i][1], eps, sig)
+        if mode == THRESHOLD:
+            g = (tangential(x[r, i] - self.xn[r, i]) / dt).dot(self.slip_dir[r, i])
+        self.events.record(r, i, mode, g)
 
     @ti.func
     def _error(self, r, dt):
@@ -694,8 +706,8 @@ class BackwardEuler:
 
     @ti.func
     def _end_attempt(self, r, dt, t, duration, clamp_v, ok, failed) -> ti.f64:
-        """Accept the attempt's step (its local error below tol L, and no friction switch in it
-        unless it is at most event_tol long) and size the next one, or reject it and shrink it;
+        """Accept the attempt's step (its local error below tol L, and any friction switch in it
+        within event_tol of its start) and size the next one, or reject it and shrink it;
         returns the time advanced in the window."""
         x, n_free = ti.static(self.state.x, self.state.n_free)
         N, events = ti.static(self.model.N), self.events
@@ -703,23 +715,25 @@ class BackwardEuler:
         err, worst = 0.0, 0
         if ok != Step.FAILED:
             err, worst = self._error(r, dt)
-        switches = 0
+        switches, theta = 0, 0.0
         if ti.static(events.tol > 0.0):
             switches = events.count(r, self.mode, n_free[r])
+            if switches > 0:
+                theta = events.instant(r, self.mode, n_free[r])
         done = t
         if self.h[r] < self.step_floor:                    # collapsed (dt: cut by the window)
             self.stalled[r] = 1
             done = duration
-        elif ok != Step.FAILED and err <= tol and (switches == 0 or dt <= events.tol):
+        elif ok != Step.FAILED and err <= tol and (switches == 0 or theta * dt <= events.tol):
             done = t + dt
             self._accept(r, dt, clamp_v, err, ok, switches)
         else:
             for i in range(N):
                 x[r, i] = self.xn[r, i]
-            if ok != Step.FAILED and err <= tol:           # a switch within a longer step
+            if ok != Step.FAILED and err <= tol:           # a switch too far into the step
                 self.counts[r, Count.REJECTED_EVENT] += 1
                 self.counts[r, Count.EVENT_STEPS] += 1
-                self.h[r] = events.retry(r, dt, self.h[r], self.mode, n_free[r])
+                self.h[r] = events.retry(r, dt, self.h[r], theta, self.mode, n_free[r])
             else:
                 self._shrink(r, dt, err, worst, ok, failed)
                 self._leave_threshold(r)
@@ -750,7 +764,7 @@ class BackwardEuler:
                 self.counts[r, Count.EVENTS] += 1
             if switches > 0 or events.pending[r] != NONE:
                 self.counts[r, Count.EVENT_STEPS] += 1
-            h = ti.min(cap, events.after(r, switches, h))
+            h = ti.min(cap, events.after(r, h))
             events.keep(r, self.mode, self.model.N)
         self.h[r] = h
         self.counts[r, Count.ACCEPTED] += 1

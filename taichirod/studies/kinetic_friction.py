@@ -6,9 +6,11 @@ threshold. The paper: the P boundary does not move (the slip is decided statical
 the PS-CS boundary shifts, CS reaching larger mu at the small threshold.
 
 The speed threshold is an event that the implicit step must resolve: the diagrams run at the
-phase diagram's tol (phase_diagram.TOL = 1e-8). There they agree with AB2 at dt = 1e-7 on every
-push checked (benchmarks/bench_kinetic_friction.py: states the same, x_end within 2e-4 L); at
-the default 1e-5, mu = 0.30 and 0.40 with v_th = 5 u slid to CS where AB2 holds P or PS.
+phase diagram's step control (phase_diagram.STEP_CONTROL: tol 1e-5, the friction switches
+located within 1e-6). Its states agree with AB2 at dt = 1e-7 on the six pushes of
+benchmarks/bench_kinetic_friction.py (x_end within 3.4e-4 L); tol 1e-5 without locating the
+switches slid mu = 0.30 and 0.40 with v_th = 5 u to CS where AB2 holds P or PS, and the diagrams
+ran at tol 1e-8.
 """
 from __future__ import annotations
 
@@ -16,7 +18,7 @@ from pathlib import Path
 
 from ..integrators.ab2 import PAPER_DT
 from ..model import B0_PAPER
-from .phase_diagram import MARK, TOL, draw, grid
+from .phase_diagram import MARK, STEP_CONTROL, draw, grid
 from .pushes import forget, push_sweep, write_rows
 
 DELTA_X_OVER_DELTA_T = 1e-4 * B0_PAPER / PAPER_DT
@@ -25,7 +27,7 @@ THRESHOLDS = {"none": None, "dx/dt": DELTA_X_OVER_DELTA_T, "0.01 dx/dt": 0.01 * 
 """The rule without a threshold (the main text) and the SM's two thresholds."""
 QUICK = ((0.4, 1.0), 0.05, 0.4)
 """--quick's (mu, d_eps, eps_max): two rods that go P -> PS (a sliding rod with the threshold
-takes 30-80 s at TOL: the slip's length with v_th is tests/test_implicit.py's)."""
+takes 30-80 s at tol 1e-8: the slip's length with v_th is tests/test_implicit.py's)."""
 COLUMNS = ["v_th", "v_th_over_u", "mu", "eps_y", "state", "x_end_over_L", "fx", "fy"]
 
 
@@ -41,7 +43,7 @@ def kinetic_friction(out, quick: bool = False, progress: bool = False, parallel:
     for name, v_th in THRESHOLDS.items():                                               # if interrupted
         rows, model, walls[name] = push_sweep(mu, kind="push", eps_max=eps_max, d_eps=d_eps,
                                               progress=progress, parallel=parallel, store=stores[name],
-                                              integrator_options={"tol": TOL},
+                                              integrator_options=STEP_CONTROL,
                                               **({} if v_th is None else {"v_th": v_th}))
         cells[name] = [{**r, "v_th": name, "v_th_over_u": v_th if v_th else float("inf")} for r in rows]
     write_rows(out / "kinetic_friction.csv", [r for rows in cells.values() for r in rows], COLUMNS)

@@ -16,10 +16,14 @@ import numpy as np
 from .. import theory
 from .pushes import forget, push_sweep, write_rows
 
-TOL = 1e-8
-"""The implicit tolerance of the diagrams. Where the slip begins, the choice between PS and CS is
-decided by how well the step resolves it: at 1e-5 and 1e-7 the row mu = 0.325 slipped to PS,
-where AB2 at dt = 1e-7 and 1e-8 slip to CS (benchmarks/results/kinetic_friction_ab2.json)."""
+TOL, EVENT_TOL = 1e-5, 1e-6
+"""The implicit step control of the diagrams (integrator_options). Where the slip begins, the
+choice between PS and CS is decided by how well the step resolves the beads' switches between
+sticking and sliding: without locating them (event_tol = 0) the row mu = 0.325 slipped to PS at
+tol 1e-5 and 1e-7 where AB2 at dt = 1e-7 and 1e-8 slips to CS, and tol 1e-8 was needed; with
+the switches located within EVENT_TOL (integrators/friction_events.py) every cell agrees at
+tol 1e-5 (benchmarks/bench_phase_work_precision.py)."""
+STEP_CONTROL = {"tol": TOL, "event_tol": EVENT_TOL}
 EXPERIMENTS = ((0.19, 0.225), (0.14, 0.175))
 """The paper's experimental (eps_y, mu) at the slip (main text, Fig. 2)."""
 
@@ -45,7 +49,7 @@ def phase_diagram(out, protocol: str = "push", quick: bool = False, progress: bo
     stem = out / f"phase_diagram_{protocol}"
     store = out / "tasks" / stem.name                     # finished tasks, kept if interrupted
     rows, model, wall = push_sweep(mu, kind=protocol, eps_max=eps_max, d_eps=d_eps, progress=progress,
-                                   parallel=parallel, store=store, integrator_options={"tol": TOL})
+                                   parallel=parallel, store=store, integrator_options=STEP_CONTROL)
     cells = [r for r in rows if r["direction"] == ("pull" if protocol == "pull" else "push")]
     eps = sorted({r["eps_y"] for r in cells})              # one solve per strain, not per cell
     mu_c = dict(zip(eps, theory.mu_c_curve(np.array(eps)).tolist()))
