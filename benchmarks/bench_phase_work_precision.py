@@ -7,7 +7,7 @@ compilation or cache load, as `taichirod study phase-diagram` would) and is comp
 with the AB2 reference shipped in benchmarks/data/ (168 cells) and with the old control at
 tol 1e-8 (all 1092 cells): cells whose state differs, and the largest |x_end| difference / L.
 
-    python benchmarks/bench_phase_work_precision.py
+    python benchmarks/bench_phase_work_precision.py [--plot]   # --plot: redraw from the JSON
         -> benchmarks/results/phase_work_precision.json, benchmarks/results/phase_work_precision.png
 """
 import csv
@@ -42,7 +42,7 @@ def one(tol: float, event_tol: float) -> dict:
     mu, d_eps, eps_max = grid(False)
     rows, _, _ = push_sweep(mu, eps_max=eps_max, d_eps=d_eps,
                             integrator_options={"tol": tol, "event_tol": event_tol})
-    cells = [[r["mu"], r["eps_y"], r["state"], r["x_end_over_L"]] for r in rows]
+    cells = [[r["mu"], r["eps_y"], r["state"], float(f"{r['x_end_over_L']:.8g}")] for r in rows]
     return {"tol": tol, "event_tol": event_tol, "cells": cells, **seen}
 
 
@@ -82,7 +82,7 @@ def main():
     tight = {(round(m, 4), round(e, 4)): (s, x) for m, e, s, x in records[0]["cells"]}
     for r in records:
         r["vs_ab2"], r["vs_tol1e-8"] = compare(r["cells"], ab2), compare(r["cells"], tight)
-    (RESULTS / "phase_work_precision.json").write_text(json.dumps(records, indent=1))
+    (RESULTS / "phase_work_precision.json").write_text(json.dumps(records))
     report(records)
     plot(records)
 
@@ -103,27 +103,36 @@ def plot(records):
     import matplotlib.pyplot as plt
 
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.4), constrained_layout=True)
-    for kind, m, sel in (("old control (switches not located)", "s-", [r for r in records if r["event_tol"] == 0]),
-                         ("new control (switches located)", "o", [r for r in records if r["event_tol"] > 0])):
+    for old, m, c in ((True, "s", "tab:blue"), (False, "o", "tab:orange")):
+        sel = sorted((r for r in records if (r["event_tol"] == 0) == old), key=lambda r: r["wall_s"])
+        kind = "old control (switches not located)" if old else "new control (switches located)"
         walls = [r["wall_s"] for r in sel]
-        a.plot(walls, [len(r["vs_ab2"]["differ"]) + len(r["vs_tol1e-8"]["differ"]) for r in sel], m, label=kind)
-        b.plot(walls, [r["vs_ab2"]["max_dx_over_L"] for r in sel], m, label=kind)
+        a.plot(walls, [len(r["vs_ab2"]["differ"]) for r in sel], m, color=c, label=f"{kind}: against AB2 (168)")
+        a.plot(walls, [len(r["vs_tol1e-8"]["differ"]) for r in sel], m, color=c, mfc="none",
+               label=f"{kind}: against tol 1e-8 (1092)")
+        b.plot(walls, [r["vs_ab2"]["max_dx_over_L"] for r in sel], m, color=c, label=f"{kind}: against AB2")
+        b.plot(walls, [max(r["vs_tol1e-8"]["max_dx_over_L"], 1e-6) for r in sel], m, color=c, mfc="none",
+               label=f"{kind}: against tol 1e-8")
         for r, w in zip(sel, walls):
-            label = f"{r['tol']:.0e}" + (f"/{r['event_tol']:.0e}" if r["event_tol"] else "")
-            a.annotate(label, (w, len(r["vs_ab2"]["differ"]) + len(r["vs_tol1e-8"]["differ"])), fontsize=7)
-            b.annotate(label, (w, r["vs_ab2"]["max_dx_over_L"]), fontsize=7)
+            name = f"{r['tol']:.0e}" + (f", {r['event_tol']:.0e}" if r["event_tol"] else "")
+            a.annotate(name, (w, len(r["vs_tol1e-8"]["differ"])), fontsize=7, rotation=30)
+            b.annotate(name, (w, r["vs_ab2"]["max_dx_over_L"]), fontsize=7, rotation=30)
     a.set(xscale="log", xlabel="wall time, one process, compilation included [s]",
-          ylabel="cells whose state differs (AB2's 168 + tol 1e-8's 1092)",
-          title="(a) push phase diagram: states")
-    b.axhline(2e-4, color="gray", ls=":", lw=1)
+          ylabel="cells whose state differs", title="(a) push phase diagram: states")
+    b.axhline(2e-4, color="gray", ls=":", lw=1, label="2e-4 L")
     b.set(xscale="log", yscale="log", xlabel="wall time, one process, compilation included [s]",
-          ylabel="max |x_end - x_end(AB2)| / L", title="(b) tip position against AB2")
-    a.legend(fontsize=8)
+          ylabel="max |x_end difference| / L (1e-6: none)", title="(b) tip positions")
+    a.legend(fontsize=6)
+    b.legend(fontsize=6)
     fig.savefig(RESULTS / "phase_work_precision.png", dpi=110)
 
 
 if __name__ == "__main__":
     if len(sys.argv) == 4 and sys.argv[1] == "--one":
         print(json.dumps(one(float(sys.argv[2]), float(sys.argv[3]))))
+    elif sys.argv[1:] == ["--plot"]:
+        saved = json.loads((RESULTS / "phase_work_precision.json").read_text())
+        report(saved)
+        plot(saved)
     else:
         main()

@@ -57,6 +57,7 @@ dt = 1e-7
 chunk = 1000
 tol = 1e-4
 dt_init = 1e-7
+event_tol = 1e-6
 drag = 0.5
 eps = 1e-5
 passes = 2

@@ -33,6 +33,9 @@ class FrictionEvents:
         self.g_end = ti.field(ti.f64, shape=(R, N))         # g at the last check of the friction set
         self.h_resume = ti.field(ti.f64, shape=R)           # the step size before the event
         self.pending = ti.field(ti.i32, shape=R)            # NONE, APPROACH
+        self.at = ti.field(ti.f64, shape=R)                 # the estimated instant of the last switch located
+        self.at.fill(float("nan"))
+        self.t0 = ti.field(ti.f64, shape=())                # the advance window's start [2 b0 / u]
 
     @ti.func
     def record(self, r, i, mode, g):

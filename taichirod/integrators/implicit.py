@@ -38,7 +38,6 @@ from .contact_jacobian import ContactJacobian
 from .friction_events import NONE, FrictionEvents
 
 CHATTER = 1e-2   # an inconsistent friction set is taken at dt <= CHATTER dt_cap
-EVENT_TOL = 1e-6   # friction switches are located within this time [2 b0 / u] (friction_events.py)
 NEWTON_TOL = 1e-8  # Newton stops when no bead moves more than this [b0]
 SET_TOL = 1e-9     # slack of the friction-set checks: relative on mu N, absolute on v [u]
 QUANTUM = 1e-5   # the time unit in which the simulation loop hands out durations [2 b0 / u]
@@ -91,7 +90,7 @@ class BackwardEuler:
     pair_friction = False   # friction between string and string: the incremental solver's only
 
     def __init__(self, model, state, tol: float = 1e-5, dt_init: float | None = None,
-                 dt_cap: float | None = None, max_newton: int = 12, event_tol: float = EVENT_TOL):
+                 dt_cap: float | None = None, max_newton: int = 12, event_tol: float = 0.0):
         if model.terms.self_friction and not self.pair_friction:
             raise ValueError(f"self_contact.mu: the {self.name} integrator has no friction between "
                              f"string and string; use incremental or ab2, or self_contact.mu = 0")
@@ -147,7 +146,7 @@ class BackwardEuler:
         self.dt_cap = tau_b / 400.0 if dt_cap is None else dt_cap
         self.h.fill(self.dt_cap * 1e-3 if dt_init is None else dt_init)
         self.max_newton = max_newton
-        self.events = FrictionEvents(R, N, event_tol)       # 0: not located (the old control)
+        self.events = FrictionEvents(R, N, event_tol)       # > 0: switches located [2 b0 / u]
 
     def dt_max(self) -> float:
         return math.inf                                     # no stability bound
@@ -168,11 +167,13 @@ class BackwardEuler:
         return float(self.longest.to_numpy().max())
 
     def stats(self) -> dict:
-        """Per rod: every Count by its lower-case name, ``rejected`` (their sum) and
-        ``contact_pairs_dropped``."""
+        """Per rod: every Count by its lower-case name, ``rejected`` (the REJECTED_ ones' sum),
+        ``contact_pairs_dropped`` and, with event_tol > 0, ``last_event_t``."""
         c = self.counts.to_numpy()
         out = {k.name.lower(): c[:, k].tolist() for k in Count}
         out["rejected"] = sum(c[:, k] for k in Count if k.name.startswith("REJECTED_")).tolist()
+        if self.events.tol > 0.0:                           # the last switch located (NaN: none)
+            out["last_event_t"] = self.events.at.to_numpy().tolist()
         out["contact_pairs_dropped"] = (self.contact.dropped.to_numpy().tolist()
                                         if self.has_contact else [0] * self.model.R)
         return out
@@ -726,6 +727,8 @@ class BackwardEuler:
             done = duration
         elif ok != Step.FAILED and err <= tol and (switches == 0 or theta * dt <= events.tol):
             done = t + dt
+            if switches > 0:
+                events.at[r] = events.t0[None] + t + theta * dt
             self._accept(r, dt, clamp_v, err, ok, switches)
         else:
             for i in range(N):
@@ -836,6 +839,7 @@ class BackwardEuler:
         else:
             before = resume
         attempts = max(1, self.launch_work // (self.model.N * self.model.R))
+        self.events.t0[None] = st.t
         while self._advance(n_steps * dt, clamp_v, attempts) > 0:   # Python between launches:
             if between is not None:                                   # Ctrl-C is seen
                 between(float(self.elapsed.to_numpy().min()), before,

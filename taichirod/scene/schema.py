@@ -144,10 +144,10 @@ class Integrator(Strict):
                        "implicit integrator, a fraction of L [-]")
     dt_init: Optional[float] = Field(None, gt=0, description="implicit: first time step "
                                      "[2 b0 / u]")
-    event_tol: float = Field(1e-6, ge=0, lt=1, description="implicit: a bead's switch between "
-                             "sticking and sliding is located within this time [2 b0 / u]; 0: not "
-                             "located (the step control of earlier releases, which needs tol = 1e-8 "
-                             "where the slip decides PS or CS)")
+    event_tol: float = Field(0.0, ge=0, lt=1, description="implicit: a bead's switch between "
+                             "sticking and sliding is located within this time [2 b0 / u] (the phase "
+                             "diagrams: 1e-6 at tol 1e-5); 0: not located, which needs tol = 1e-8 "
+                             "where the slip decides PS or CS")
     drag: float = Field(1.0, ge=0, description="incremental: the factor "
                         "on the drag gamma; 1 the model's dynamics, 0 the quasi-static limit "
                         "(Q / drag is the effective Q) [-]")
