@@ -731,14 +731,16 @@ class BackwardEuler:
                 events.at[r] = events.t0[None] + t + theta * dt
             self._accept(r, dt, clamp_v, err, ok, switches)
         else:
-            for i in range(N):
-                x[r, i] = self.xn[r, i]
-            if ok != Step.FAILED and err <= tol:           # a switch too far into the step
+            event = ok != Step.FAILED and err <= tol       # a switch too far into the step
+            if event:
                 self.counts[r, Count.REJECTED_EVENT] += 1
                 self.counts[r, Count.EVENT_STEPS] += 1
                 self.h[r] = events.retry(r, dt, self.h[r], theta, self.mode, n_free[r])
             else:
                 self._shrink(r, dt, err, worst, ok, failed)
+            for i in range(N):
+                x[r, i] = self.xn[r, i]
+            if not event:                                  # (retry restored the accepted modes)
                 self._leave_threshold(r)
         return done
 
