@@ -510,8 +510,9 @@ class BackwardEuler:
             y = x[r, i][1]
             old = mode[r, i]
             new = FREE
-            if y < y_c:
-                self._switching(r, i, old, t_mag, dt)
+            if ti.static(self.events.tol > 0.0):
+                if y < y_c:
+                    self._switching(r, i, old, t_mag, dt)
             if y < y_c and old == THRESHOLD and self.visited[r, i] & ENTERED:
                 new = THRESHOLD                            # entered this step: it stays
             elif y < y_c:
