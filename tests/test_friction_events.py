@@ -40,8 +40,8 @@ def test_slip_starts_when_the_load_reaches_mu_n():
     # bending force of the vertex at bead 1 (SM Eq. 5): T~ = k_b phi / |d| along x, |d| = y1 - y0
     # (beta = phi between the unit bonds, and the force on the end bead is k_b beta / sin(beta)
     # (u_c - cos(beta) u_a) / |d|). Bead 0 moves up at v, so gamma v = k_st (|d| - b0) + N(y0)
-    # (SM Eqs. 1, 2; its start from rest relaxes in ~gamma / k_st ~ 2e-6, and d|d|/dt ~ dN/dt / k_st
-    # is ~1e-5 v). It starts to slip (SM Eq. 9) where k_b phi / |d| = mu N(y0): closed form
+    # (SM Eqs. 1, 2; its start from rest relaxes in ~gamma / k_st ~ 2e-6, and its speed differs
+    # from v by d|d|/dt = -(dN/dt) / k_st ~ 2e-3 v, which moves |d| by ~5e-9). It starts to slip (SM Eq. 9) where k_b phi / |d| = mu N(y0): closed form
     # but for this one root in y0; the instant is t* = (y1* - y1(0)) / v.
     event_tol, phi, v, y0 = 1e-6, 1.8e-4, 1.0, 0.2
     model = paper_model(N=3, mu=(1.0,), self_contact=False)
