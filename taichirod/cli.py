@@ -256,7 +256,9 @@ def _step_line(sim, scene) -> tuple[str, str]:
     if sim.integrator.name == "incremental":
         return (f"dt = {sim.dt:.4g} [2 b0 / u] (u dt = {sim.dt * m.u / m.b0:.3g} b0), "
                 f"drag {scene.integrator.drag:g}, creep eps = {scene.integrator.eps:g} b0", f"{sim.n_steps} steps")
-    return f"adaptive step, tol = {scene.integrator.tol:g} L", "adaptive steps"
+    it = scene.integrator
+    events = f", friction switches located within {it.event_tol:g} [2 b0 / u]" if it.event_tol > 0 else ""
+    return f"adaptive step, tol = {it.tol:g} L{events}", "adaptive steps"
 
 
 def _say_replaced(field: str, old: list[str]) -> None:
