@@ -117,7 +117,7 @@ def test_segment_force_is_minus_energy_gradient(dim, rng):
 @pytest.mark.parametrize("dim", [2, 3])
 def test_segment_list_holds_every_pair_in_contact(dim, rng):
     # Every bond pair j - i >= segment_gap whose exact distance is below d is listed, at the
-    # build and after moves below the Verlet allowance (skin / 2) that do not rebuild it.
+    # build and after moves below the Verlet allowance (skin / 4) that do not rebuild it.
     model = thin_model(dim, N=300)
     state = State(model)
     nl = state.neighbours

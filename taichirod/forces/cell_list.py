@@ -1,16 +1,15 @@
 """A Verlet list of the self-contact pairs near contact, built from a cell list: bead pairs
 |i - j| >= Model.chain_gap closer than d + skin (the paper's beads), or segment pairs
-j - i >= Model.segment_gap (capsules: segment i joins beads i, i + 1) whose bonds' regularised
-distance (capsules.py) is below d + skin, found among those whose midpoints are closer than
-d + (b_i + b_j) / 2 + skin; d = 2 sigma the contact diameter. (A slender string, d << b0,
-would list every bond within a bond's length: ~5x the pairs that the forces then visit.)
+j - i >= Model.segment_gap (capsules: segment i joins beads i, i + 1) whose midpoints are
+closer than d + (b_i + b_j) / 2 + skin, d = 2 sigma the contact diameter.
 
 Each rod's points (beads, or segment midpoints) are binned into cubic cells of the side of the
 longest cut-off, hashed into 2^k >= 2N buckets (the domain is unbounded, the grid is sparse);
 a pair within the cut-off then lies in neighbouring cells, so a build visits the 3^D cells
 around each point: O(N). The list stays exact while no bead has moved more than skin / 2 since
-the build (two beads, or two bonds, approach by at most skin: a bond's points move no more than
-its beads), so each step only checks that (O(N)) and rebuilds when it fails. Everything runs serially
+the build (two beads approach by at most skin), skin / 4 for segments (two midpoints approach
+and two bonds lengthen by at most skin in all), so each step only checks that (O(N)) and
+rebuilds when it fails. Everything runs serially
 inside one rod (the integrators' per-rod loop): fields are indexed by the rod r.
 
 Why a Verlet list rather than rebinning every step: with dt ~ 1e-7 a bead moves ~1e-7 [2 b0]
@@ -21,8 +20,6 @@ and a rebuild costs about two steps.
 """
 import numpy as np
 import taichi as ti
-
-from .capsules import REG, closest
 
 SKIN = 0.2
 """The Verlet skin of bead pairs, in units of sigma."""
@@ -53,7 +50,7 @@ class NeighbourList:
         d = 2.0 * model.sigma
         skin = SEGMENT_SKIN * model.b0 if segments else SKIN * model.sigma
         self.margin = skin                                  # the cut-off beyond d (and the bonds)
-        self.allowance = 0.5 * skin                       # a bead's move that rebuilds
+        self.allowance = 0.25 * skin if segments else 0.5 * skin   # a bead's move that rebuilds
         self.gap = model.segment_gap if segments else model.chain_gap
         self.cutoff = d + self.margin                      # beads: the cut-off, also the cell side
         self.n_buckets = 1 << max(4, int(np.ceil(np.log2(2 * N))))
@@ -140,18 +137,6 @@ class NeighbourList:
         cut = self.state.model.post_bond if segments else -1   # no bond to a post
         d, margin = self.cutoff - self.margin, self.margin
         bucket, point, bond, moving = self._make_geometry()
-        l2 = (REG * d) ** 2
-
-        @ti.func
-        def near(r, i, j) -> ti.i32:
-            """Segments: 1 if the bonds' regularised distance g (capsules.py) is below d + margin.
-            A bead's move by delta moves every point of its bonds by at most delta, so g falls by
-            at most 2 delta while no bead moves beyond the allowance: a pair left out stays apart."""
-            ok = 1
-            if ti.static(segments):
-                g2 = closest(x[r, i], x[r, i + 1], x[r, j], x[r, j + 1], l2)[3]
-                ok = ti.cast(g2 < (d + margin) ** 2, ti.i32)
-            return ok
 
         @ti.func
         def build(r):
@@ -187,8 +172,7 @@ class NeighbourList:
                         if (j >= i + gap or j <= i - gap and j < lo) and (cell[r, j] == c).all() \
                                 and i != cut and j != cut:
                             reach = d + margin + 0.5 * (bond(r, i) + bond(r, j))   # at rest
-                            if (point(r, i) - point(r, j)).norm_sqr() < reach * reach \
-                                    and near(r, i, j):
+                            if (point(r, i) - point(r, j)).norm_sqr() < reach * reach:
                                 if n < cap:
                                     pair_i[r, n] = ti.min(i, j)
                                     pair_j[r, n] = ti.max(i, j)

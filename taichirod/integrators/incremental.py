@@ -46,8 +46,6 @@ RELAG = 0.1          # a change of c_i that asks for another pass, relative to c
 ESCAPE = 1e-2        # the largest move off a saddle, down its unstable mode [b0]
 RATE = 0.5           # kept factors are refreshed once a Newton step is not RATE of the last
 MAX_MOVE = 0.25      # the largest move of a bead in one Newton step, of the contact diameter 2 sigma
-SLIDING_TERM = 1e-3  # a pair's friction curvature along its slip below this of the one across it
-                     # (eps^2 / s^2: it slides) stays out of the Newton matrix (the residual keeps it)
 SLIP_LENGTH = (1.0 - SLID) / math.sqrt(1.0 - (1.0 - SLID) ** 2)   # |u| / eps where friction reaches (1 - SLID) c
 
 
@@ -206,8 +204,7 @@ class IncrementalMinimisation(BackwardEuler):
             for p in range(pf.m[r]):
                 along, k_along, across, k_across = pf.curvature(r, p)
                 i, j, s, t = pf.p_i[r, p], pf.p_j[r, p], pf.p_s[r, p], pf.p_t[r, p]
-                if k_along > SLIDING_TERM * k_across:          # not a pair that slides
-                    self._pair_term(r, i, j, s, t, along, k_along)
+                self._pair_term(r, i, j, s, t, along, k_along)
                 if ti.static(self.model.dim == 3):
                     self._pair_term(r, i, j, s, t, across, k_across)
 
@@ -300,8 +297,7 @@ class IncrementalMinimisation(BackwardEuler):
                     it = MAX_NEWTON
                 phi = self._phi(r, dt)
             else:
-                start = ti.min(1.0, self.max_move / step)  # (a step held to max_move is no
-                found, alpha, phi = self._line_search(r, dt, phi, slope, start)   # sign of stale factors)
+                found, alpha, phi = self._line_search(r, dt, phi, slope, ti.min(1.0, self.max_move / step))
                 if found == 0:
                     if fresh == 0:
                         self.stale[r] = 1                  # kept factors gave no descent: refresh
@@ -309,7 +305,7 @@ class IncrementalMinimisation(BackwardEuler):
                         done = 1                           # Phi's round-off: at the minimum
                     else:
                         it = MAX_NEWTON                    # no descent: the step is halved
-                elif alpha < start or (fresh == 0 and last > 0.0 and step > RATE * last):
+                elif alpha < 1.0 or (fresh == 0 and last > 0.0 and step > RATE * last):
                     self.stale[r] = 1                      # converging slowly: refresh
                 last = step
                 self.shift[r] *= 0.1
