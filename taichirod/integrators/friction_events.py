@@ -53,19 +53,13 @@ class FrictionEvents:
         return ti.cast(was != FREE and mode != FREE and (was == STICK) != (mode == STICK), ti.i32)
 
     @ti.func
-    def count(self, r, modes: ti.template(), n) -> ti.i32:
-        """How many of beads 0 .. n-1 switched in the attempt."""
-        k = 0
-        for i in range(n):
-            k += self.switched(r, i, modes[r, i])
-        return k
-
-    @ti.func
-    def instant(self, r, modes: ti.template(), n) -> ti.f64:
-        """The earliest estimated instant of the attempt's switches, a fraction of its step."""
-        theta = THETA_MAX
+    def instant(self, r, modes: ti.template(), n):
+        """(how many of beads 0 .. n-1 switched in the attempt, the earliest estimated instant of
+        those switches as a fraction of its step), in one pass."""
+        k, theta = 0, THETA_MAX
         for i in range(n):
             if self.switched(r, i, modes[r, i]):
+                k += 1
                 g0, g1 = self.g_acc[r, i], self.g_old[r, i]
                 sign = 1.0 if self.mode_acc[r, i] == STICK else -1.0   # g's sign once switched
                 th = 0.5
@@ -74,7 +68,7 @@ class FrictionEvents:
                 elif sign * g1 > 0.0 and ti.abs(g0) < 1e30:
                     th = g0 / (g0 - g1)
                 theta = ti.min(theta, th)
-        return theta
+        return k, theta
 
     @ti.func
     def retry(self, r, dt, h, theta, modes: ti.template(), n) -> ti.f64:

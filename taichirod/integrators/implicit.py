@@ -719,9 +719,7 @@ class BackwardEuler:
             err, worst = self._error(r, dt)
         switches, theta = 0, 0.0
         if ti.static(events.tol > 0.0):
-            switches = events.count(r, self.mode, n_free[r])
-            if switches > 0:
-                theta = events.instant(r, self.mode, n_free[r])
+            switches, theta = events.instant(r, self.mode, n_free[r])
         done = t
         if self.h[r] < self.step_floor:                    # collapsed (dt: cut by the window)
             self.stalled[r] = 1
