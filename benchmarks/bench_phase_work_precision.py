@@ -64,9 +64,14 @@ def ab2_reference() -> dict:
     return ref
 
 
+def keyed(cells: list) -> dict:
+    """{(mu, eps_y): (state, x_end / L)} of a setting's cells."""
+    return {(round(m, 4), round(e, 4)): (s, x) for m, e, s, x in cells}
+
+
 def compare(cells: list, ref: dict) -> dict:
     """Cells of ref whose state differs, and the largest |x_end| difference / L over them."""
-    got = {(round(m, 4), round(e, 4)): (s, x) for m, e, s, x in cells}
+    got = keyed(cells)
     keys = [k for k in ref if k in got]
     return {"cells": len(keys), "differ": sorted(k for k in keys if got[k][0] != ref[k][0]),
             "max_dx_over_L": max(abs(got[k][1] - ref[k][1]) for k in keys)}
@@ -79,7 +84,7 @@ def main():
         records.append(measure(tol, ev))
         print(f"tol {tol:g} event_tol {ev:g}: {records[-1]['wall_s']:.1f} s", flush=True)
     ab2 = ab2_reference()
-    tight = {(round(m, 4), round(e, 4)): (s, x) for m, e, s, x in records[0]["cells"]}
+    tight = keyed(records[0]["cells"])
     for r in records:
         r["vs_ab2"], r["vs_tol1e-8"] = compare(r["cells"], ab2), compare(r["cells"], tight)
     (RESULTS / "phase_work_precision.json").write_text(json.dumps(records))
