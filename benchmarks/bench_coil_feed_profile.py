@@ -1,6 +1,6 @@
 """Where a coiling feed with contact spends its time: one feed of the incremental solver from
 H = 3 L_g (the study's string at 6 beads per L_g, capsules of d = diameter L_g), timed per record
-window with the step control's counts (integrator_stats) and the settled coil at its end. Writes
+window (an observer) with the step control's counts (integrator_stats) at its end. Writes
 benchmarks/results/coil_feed_profile.json (the summary and one row per window: wall [s],
 accepted and rejected steps, Newton iterations, factorisations, Woodbury terms of the last
 Jacobian, beads at rest, free beads) and prints the summary (README "Coiling physics", Speed).
@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 
 from taichirod.integrators.implicit import Count
+from taichirod.observers.base import Observer
 from taichirod.observers.coiling import CoilingObserver
 from taichirod.protocols import make_feed
 from taichirod.simulation import Simulation
@@ -24,35 +25,40 @@ OUT = Path(__file__).parent / "results" / "coil_feed_profile.json"
 COUNTS = ("ACCEPTED", "REJECTED_NEWTON", "NEWTON", "HESSIANS")
 
 
+class WindowProfile(Observer):
+    """Per record window: its wall time and the step control's counts at its end."""
+
+    def begin(self, sim):
+        self.sim, self.windows, self.last = sim, [], time.perf_counter()
+
+    def sample(self, snap):
+        now, it = time.perf_counter(), self.sim.integrator
+        counts = it.counts.to_numpy()[0]
+        self.windows.append({"wall_s": now - self.last, **{k.lower(): int(counts[Count[k]]) for k in COUNTS},
+                             "woodbury_terms": int(it.contact.m.to_numpy()[0]),
+                             "n_rest": int(self.sim.state.n_rest.to_numpy()[0]),
+                             "n_free": int(snap.n_free[0])})
+        self.last = now
+
+
 def profile(fed: float, diameter: float, mu_self: float, records: int = 100) -> dict:
     model = coil_model(fed=fed, beads_per_Lg=6, diameter_over_Lg=diameter, contact="segments",
                        mu_self=mu_self)
     L_g = float(model.L_g[0])
     dt = STEP_OVER_LG * L_g / model.u
-    coil = CoilingObserver()
+    coil, windows = CoilingObserver(), WindowProfile()
     sim = Simulation(model, make_feed(model, 3.0 * L_g, model.L, samples=records),
-                     integrator="incremental", dt=dt, observers=[coil], integrator_options={"dt": dt})
-    it, windows, advance = sim.integrator, [], sim.integrator.advance
-
-    def timed(*args, **kw):                       # each launch window: its wall and counts
-        t = time.perf_counter()
-        advance(*args, **kw)
-        counts = it.counts.to_numpy()[0]
-        windows.append({"wall_s": time.perf_counter() - t, **{k.lower(): int(counts[Count[k]]) for k in COUNTS},
-                        "woodbury_terms": int(it.contact.m.to_numpy()[0]),
-                        "n_rest": int(sim.state.n_rest.to_numpy()[0]),
-                        "n_free": int(sim.state.n_free.to_numpy()[0])})
-
-    it.advance = timed
+                     integrator="incremental", dt=dt, observers=[coil, windows],
+                     integrator_options={"dt": dt})
     t0 = time.perf_counter()
     sim.run()
     laid = coil.coil(0)
-    stats = {k: v[0] for k, v in it.stats().items() if isinstance(v, list) and len(v) == 1}
+    stats = {k: v[0] for k, v in sim.integrator.stats().items() if isinstance(v, list) and len(v) == 1}
     summary = {"fed_over_Lg": fed, "diameter_over_Lg": diameter, "mu_self": mu_self, "N": model.N,
-               "wall_s": time.perf_counter() - t0, "first_launch_s": windows[0]["wall_s"],
-               "stepping_s": sum(w["wall_s"] for w in windows[1:]), **stats,
+               "wall_s": time.perf_counter() - t0, "compile_s": sim.compile_s,
+               "stepping_s": sum(w["wall_s"] for w in windows.windows), **stats,
                "R_C_over_Lg": laid["R_C"] / L_g, "pattern": laid["pattern"]}
-    return {"summary": summary, "windows": windows}
+    return {"summary": summary, "windows": windows.windows}
 
 
 def main():
@@ -65,10 +71,10 @@ def main():
     OUT.write_text(json.dumps(result, indent=1, default=float))
     s = result["summary"]
     print(f"{s['fed_over_Lg']:g} L_g, d = {s['diameter_over_Lg']:g} L_g, mu_self = {s['mu_self']:g}: "
-          f"{s['stepping_s']:.0f} s stepping (+ {s['first_launch_s']:.0f} s first launch), "
+          f"{s['stepping_s']:.0f} s stepping (+ {s['compile_s']:.0f} s kernels' preparation), "
           f"{s['accepted']} steps, {s['newton']} Newton iterations, {s['hessians']} factorisations; "
           f"{s['pattern']}, R_C / L_g = {s['R_C_over_Lg']:.4f}")
-    walls = [w["wall_s"] for w in result["windows"][1:]]
+    walls = [w["wall_s"] for w in result["windows"]]
     tail = sum(walls[int(0.85 * len(walls)):]) / sum(walls)
     print(f"the last 15% of the feed: {100 * tail:.0f}% of the stepping")
 
