@@ -170,9 +170,9 @@ def stable_dt(n_elem: int, clamp: str = "node", slenderness: float = SLENDERNESS
     return 0.5 * r * min(element_length(n_elem, clamp), r)
 
 
-def run_case(n_elem: int, dt_factor: float, exact, curve, clamp: str = "node",
-             t_max: float = T_MAX) -> dict:
-    """Damp the rod to rest with PositionVerlet; timings and errors of one run."""
+def relax(n_elem: int, dt_factor: float, clamp: str = "node", t_max: float = T_MAX) -> tuple:
+    """(rod, t, record): the rod damped to rest with PositionVerlet, the record holding the
+    timing of the stepping loop alone (errors not yet filled in)."""
     dt = dt_factor * stable_dt(n_elem, clamp)
     sim, rod = build(n_elem, dt, clamp)
     stepper = ea.PositionVerlet()
@@ -198,11 +198,18 @@ def run_case(n_elem: int, dt_factor: float, exact, curve, clamp: str = "node",
            "n_elem": n_elem, "dt": dt, "dt_factor": dt_factor, "steps": steps, "t_end": float(t),
            "wall_s": wall, "us_per_step": 1e6 * wall / steps, "converged": converged,
            "last_change": change, "shape_error": None, "mu_error": None, "fy_error": None}
+    return rod, t, rec
+
+
+def run_case(n_elem: int, dt_factor: float, exact, curve, clamp: str = "node",
+             t_max: float = T_MAX) -> dict:
+    """Damp the rod to rest with PositionVerlet; timings and errors of one run."""
+    rod, t, rec = relax(n_elem, dt_factor, clamp, t_max)
     pos = rod.position_collection
     if not np.all(np.isfinite(pos)) or np.max(np.abs(pos)) > 10.0:
         rec["status"] = "unstable"
         return rec
-    rec["status"] = "ok" if converged else "not converged"
+    rec["status"] = "ok" if rec["converged"] else "not converged"
     below = pos[1] <= 1.0 - EPS + 1e-12      # "half" clamp: node 0 lies above the clamp
     rec["shape_error"] = float(np.max(distance_to_curve(pos[:2, below].T, curve)))
     rod.compute_internal_forces_and_torques(t)
@@ -234,6 +241,14 @@ def extensibility_floor(exact) -> dict:
             "mu_error": abs(p.mu_c - exact.mu_c) / exact.mu_c, "fy_error": abs(fy - exact.fy) / exact.fy}
 
 
+def warm_up() -> float:
+    """numba's JIT compilation of the kernels (one step of a small rod); returns its wall time."""
+    t0 = time.perf_counter()
+    warm_sim, _ = build(15, 1e-6)
+    ea.PositionVerlet().step(warm_sim, np.float64(0.0), np.float64(1e-6))
+    return time.perf_counter() - t0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true",
@@ -248,10 +263,7 @@ def main(argv=None) -> int:
         cases = [("node", n, f) for n in (15, 30, 60, 120) for f in (1.0, 0.5)]
         cases += [("half", n, 1.0) for n in (15, 30, 60, 120)]
 
-    t0 = time.perf_counter()                 # numba JIT warm-up (not timed)
-    warm_sim, _ = build(15, 1e-6)
-    ea.PositionVerlet().step(warm_sim, np.float64(0.0), np.float64(1e-6))
-    print(f"numba warm-up {time.perf_counter() - t0:.1f} s (not timed)", flush=True)
+    print(f"numba warm-up {warm_up():.1f} s (not timed)", flush=True)
 
     records = []
     for clamp, n, f in cases:

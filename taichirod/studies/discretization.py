@@ -32,14 +32,22 @@ ERRORS = {"shape_error_over_L": "shape (largest distance / L)", "fy_error": "|f_
           "mu_error": "|mu_c / mu_c,exact - 1|"}
 
 
-def pinned(N: int, clamp: str = "paper", k_st_factor: float = 1.0, integrator: str = "implicit",
-           dt: float | None = None, tol: float | None = None) -> dict:
-    """One pinned state at eps_y = 0.10 (L = 14) against the exact elastica."""
+def pinned_simulation(N: int, clamp: str = "paper", k_st_factor: float = 1.0,
+                      integrator: str = "implicit", dt: float | None = None,
+                      tol: float | None = None) -> tuple:
+    """(model, sim): the pinned run at eps_y = 0.10 (L = 14) from the buckled start, not yet run."""
     model = paper_model(N=N, length=14.0, mu=(1.0,), self_contact=False, clamp=clamp,
                         k_st=2.25e5 * k_st_factor, initial="buckled", eps_start=0.1)
     segments = [Segment(0.02, 0.0, "wait", False, pinned=True), Segment(0.05, 0.0, "wait", True)]
     sim = Simulation(model, segments, integrator=integrator, dt=dt,
                      integrator_options={"tol": tol} if tol else None)
+    return model, sim
+
+
+def pinned(N: int, clamp: str = "paper", k_st_factor: float = 1.0, integrator: str = "implicit",
+           dt: float | None = None, tol: float | None = None) -> dict:
+    """One pinned state at eps_y = 0.10 (L = 14) against the exact elastica."""
+    model, sim = pinned_simulation(N, clamp, k_st_factor, integrator, dt, tol)
     t0 = time.perf_counter()
     snap = sim.run()
     c = compare_pinned(snap.x[0], snap.substrate[0].sum(axis=0), model.EI)
