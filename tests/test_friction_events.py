@@ -1,6 +1,7 @@
 """Friction events located by the implicit integrator (integrators/friction_events.py): the
 instant a stuck bead starts to slip under a load that grows in time, against its closed form,
-and the phase diagram's states where the old step control at tol 1e-5 missed AB2's."""
+and the phase diagram's states and tips where the step control at tol 1e-5 missed AB2's."""
+import csv
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -15,7 +16,8 @@ from taichirod.simulation import Simulation
 from taichirod.studies.phase_diagram import STEP_CONTROL
 from taichirod.studies.pushes import push_sweep
 
-AB2 = Path(__file__).resolve().parents[1] / "benchmarks" / "results" / "kinetic_friction_ab2.json"
+ROOT = Path(__file__).resolve().parents[1]
+AB2 = ROOT / "benchmarks" / "results" / "kinetic_friction_ab2.json"
 
 
 @dataclass(frozen=True, eq=False)
@@ -82,3 +84,21 @@ def test_located_switches_give_ab2s_states_where_tol_1e5_did_not(case):
                             **({} if v_th is None else {"v_th": v_th}))
     assert [r["state"] for r in rows] == [r["state"] for r in ab2]
     assert max(abs(a["x_end_over_L"] - b["x_end_over_L"]) for a, b in zip(rows, ab2)) < 2e-4
+
+
+def test_tips_stay_where_ab2_keeps_them_after_the_clamp_stops_and_starts():
+    # The push diagram's rows mu = 0.35 and 0.40 (N = 30, d_eps = 0.025, t_wait = 2 t_push) to
+    # eps_y = 0.40, against AB2 at dt = 2e-7 (benchmarks/data/phase_ab2_c.csv, from
+    # benchmarks/phase_reference.py): the tip creeps forward by < 4e-4 L. Stepping across the
+    # transient at each change of the clamp's speed, the control at tol 1e-5 picked another
+    # friction set there (the set depends on the path), and the tips slid back by 0.03-0.04 L;
+    # the step now restarts at each leg (BackwardEuler.advance). States and x_end within 2e-4 L.
+    ab2 = {}
+    for r in csv.DictReader(open(ROOT / "benchmarks" / "data" / "phase_ab2_c.csv")):
+        ab2[(round(float(r["mu"]), 4), round(float(r["eps_y"]), 4))] = (r["state"], float(r["x_end"]) / 14.0)
+    rows, model, _ = push_sweep((0.35, 0.40), eps_max=0.40, d_eps=0.025, integrator_options=STEP_CONTROL)
+    assert model.L == 14.0
+    for r in rows:
+        state, x_end = ab2[(round(r["mu"], 4), round(r["eps_y"], 4))]
+        assert r["state"] == state
+        assert abs(r["x_end_over_L"] - x_end) < 2e-4, (r["mu"], r["eps_y"], r["x_end_over_L"], x_end)

@@ -4,7 +4,8 @@ gamma (r_{n+1} - r_n) / dt = F(r_{n+1}), solved by (modified) Newton on the band
 stretch and bend enter it by coloured finite differences (a bead's force depends on beads
 i-2..i+2, so beads five apart are perturbed together), the LJ wall analytically, and the
 self-contact pairs, far off the band, as rank-one terms by the Woodbury identity
-(contact_jacobian.py). Friction (SM Eq. 9) is an active set at the new state: a
+(contact_jacobian.py). The chain's band is kept between solves (KEEP, _reform: CVODE's simplified
+Newton), the rest of the matrix is formed anew at each. Friction (SM Eq. 9) is an active set at the new state: a
 stuck bead keeps its in-plane position while |T~| <= mu N, a slipping one feels
 -mu_k N T~/|T~| while |T~| > mu N (its direction T~/|T~| taken at the end of the step
 before: in 3D one step late); the step is re-solved until the set is consistent. With a
@@ -43,12 +44,14 @@ SET_TOL = 1e-9     # slack of the friction-set checks: relative on mu N, absolut
 QUANTUM = 1e-5   # the time unit in which the simulation loop hands out durations [2 b0 / u]
 MAX_PASSES = 8   # friction-set passes per attempt
 REFRESH = 4      # modified Newton: the Jacobian is refreshed every REFRESH iterations
+KEEP = 16        # the chain's finite-difference band is kept for up to KEEP solves (_reform),
+SLOW = 0.25      # and refreshed once a Newton step with it is not SLOW of the one before
 ENTERED = 1 << 8  # visited[r, i]: bits 0-3 the modes tried this step, this bit: entered THRESHOLD
 TRIED = ENTERED - 1
 FLOOR = 1e-7     # the step floor, a fraction of the fastest time scale (step_floor)
 LAUNCH_WORK = 1_000_000  # sweeps x beads per kernel launch (~0.1 s: Ctrl-C is seen soon): a sweep
 #                          is a Newton iteration or a stage of the Jacobian (_newton_iteration)
-NO_REFRESH, REFRESHED = -1, -2   # refresh[r], besides the next stage of the Jacobian's refresh
+NO_REFRESH, REFRESHED, REFORM = -1, -2, -3   # refresh[r], besides the next stage of the refresh
 IDLE, SOLVING, CHATTERING, SOLVED, CHATTERED, ENDING = range(6)
 """stage[r], where a rod is in its attempt: between attempts; in a Newton solve of a pass of the
 friction set, or in the solve after the set changed; one of those solves has ended (its set is
@@ -81,11 +84,14 @@ class Count(IntEnum):
     REJECTED_EVENT = 14       # a bead switched between sticking and sliding beyond event_tol into the step
     EVENTS = 15               # accepted steps holding such switches (within event_tol of their start)
     EVENT_STEPS = 16          # attempts spent on them: REJECTED_EVENT, the approaches, EVENTS
+    BANDS = 17                # the chain's band by finite differences (a refresh)
+    REFORMED = 18             # Newton matrices formed from the kept band instead (_reform)
 
 
 @ti.data_oriented
 class BackwardEuler:
     name = "implicit"
+    restarts = True         # the step restarts from dt_init where the clamp's speed jumps (advance)
     launch_work = 30_000    # incremental.py: step attempts x beads per kernel launch (~0.1 s)
     pair_friction = False   # friction between string and string: the incremental solver's only
 
@@ -136,6 +142,12 @@ class BackwardEuler:
         self.passes = ti.field(ti.i32, shape=R)             # friction-set passes of the attempt
         self.refresh = ti.field(ti.i32, shape=R)            # the Jacobian's next stage, NO_REFRESH, REFRESHED
         self.refresh.fill(NO_REFRESH)
+        self.J = ti.field(ti.f64, shape=(R, N * D, 2 * self.w + 1))   # the band kept (_reform)
+        self.kept_dt = ti.field(ti.f64, shape=R)            # its diagonal's dt
+        self.kept_for = ti.field(ti.i32, shape=(R, 2))      # its (first, n_free); first -1: none
+        self.age = ti.field(ti.i32, shape=R)                # solves since it was computed
+        self.last_step = ti.field(ti.f64, shape=R)          # the last Newton step's largest move
+        self.kept_for.fill(-1)
         self.jacobian_stages = (2 * self.reach + 1) * D + 2  # _jacobian_stage
         self._internal, _ = compose(model, state, internal)
         self._local, _ = compose(model, state, local)
@@ -144,7 +156,10 @@ class BackwardEuler:
         tau_b = (model.gamma / model.b0) * model.L**4 / model.EI   # bending time of the strip
         self.tol = tol
         self.dt_cap = tau_b / 400.0 if dt_cap is None else dt_cap
-        self.h.fill(self.dt_cap * 1e-3 if dt_init is None else dt_init)
+        self.dt_init = self.dt_cap * 1e-3 if dt_init is None else dt_init
+        self.h.fill(self.dt_init)
+        self.drive = ti.field(ti.f64, shape=())             # the clamp's speed in the last window
+        self.drive[None] = math.nan
         self.max_newton = max_newton
         self.events = FrictionEvents(R, N, event_tol)       # > 0: switches located [2 b0 / u]
 
@@ -222,10 +237,48 @@ class BackwardEuler:
             self._band_start(r, gamma / dt)
         elif k < self.jacobian_stages - 1:
             self._band_colour(r, k - 1)
+            if k == self.jacobian_stages - 2:
+                self._keep(r, dt)
         else:
             self._band_end(r)
             self._active_rows(r, dt)
             self._factor_all(r)
+
+    @ti.func
+    def _keep(self, r, dt):
+        """Keep the chain's finite-difference band, diag I - dF/dx at dt, for _reform."""
+        for k in range(self.state.start(r) * self.model.dim, self.state.extent(r) * self.model.dim):
+            for m in range(2 * self.w + 1):
+                self.J[r, k, m] = self.A[r, k, m]
+        self.kept_dt[r] = dt
+        self.kept_for[r, 0], self.kept_for[r, 1] = self.state.first(r), self.state.n_free[r]
+        self.age[r] = 0
+        self.counts[r, Count.BANDS] += 1
+
+    @ti.func
+    def _reformable(self, r) -> ti.i32:
+        """1 if the kept band may stand in for the chain's at a new solve: computed for the same
+        moving beads, fewer than KEEP solves ago, and no contact pair has changed since."""
+        same = self.kept_for[r, 0] == self.state.first(r) and self.kept_for[r, 1] == self.state.n_free[r]
+        return ti.cast(same and self.age[r] < KEEP and not self._contacts_changed(r), ti.i32)
+
+    @ti.func
+    def _reform(self, r, dt):
+        """The chain's band from the kept one instead of its coloured finite differences (a
+        simplified Newton, as in CVODE: the chain's stiffness changes slowly between steps), its
+        diagonal moved to gamma / dt; the refresh's last stage follows (the analytic terms, the
+        active set's rows, the contact pairs and the factors at the iterate)."""
+        gamma, D, w = ti.static(self.model.gamma, self.model.dim, self.w)
+        shift = gamma / dt - gamma / self.kept_dt[r]
+        for i in range(self.state.start(r), self.state.extent(r)):
+            for a in ti.static(range(D)):
+                k = i * D + a
+                for m in range(2 * w + 1):
+                    self.A[r, k, m] = self.J[r, k, m]
+                if self._moves(r, i):
+                    self.A[r, k, w] += shift
+        self.age[r] += 1
+        self.counts[r, Count.REFORMED] += 1
 
     @ti.func
     def _active_rows(self, r, dt):
@@ -448,11 +501,16 @@ class BackwardEuler:
         it = self.iters[r]
         solved = -1
         if self.refresh[r] == NO_REFRESH:                  # modified Newton: refresh every
-            if it % REFRESH == 0 or self._contacts_changed(r):   # REFRESH, and when the
-                self.refresh[r] = 0                        # contact pairs change
+            if it == 0 and self._reformable(r):            # REFRESH, and when the contact
+                self.refresh[r] = REFORM                   # pairs change; a new solve starts
+            elif it % REFRESH == 0 or self._contacts_changed(r):   # from the kept band
+                self.refresh[r] = 0
             else:
                 self.refresh[r] = REFRESHED
-        if self.refresh[r] != REFRESHED:                   # a stage of the Jacobian's refresh
+        if self.refresh[r] == REFORM:
+            self._reform(r, dt)
+            self.refresh[r] = self.jacobian_stages - 1     # then the refresh's last stage
+        elif self.refresh[r] != REFRESHED:                 # a stage of the Jacobian's refresh
             self._jacobian_stage(r, dt, self.refresh[r])
             self.refresh[r] += 1
             if self.refresh[r] == self.jacobian_stages:
@@ -488,6 +546,10 @@ class BackwardEuler:
             solved = 1
         elif it >= self.max_newton:
             solved = 0
+        elif it >= 2 and self.age[r] > 0 and step > SLOW * self.last_step[r]:
+            self.kept_for[r, 0] = -1                       # the kept band converges slowly:
+            self.refresh[r] = 0                            # refresh it at the next iteration
+        self.last_step[r] = step
         self.iters[r] = it
         if solved >= 0:
             self.counts[r, Count.NEWTON] += it
@@ -790,6 +852,8 @@ class BackwardEuler:
                 self.counts[r, Count.ERROR_AT_SUBSTRATE] += 1
             if worst >= n_free[r] - 3:
                 self.counts[r, Count.ERROR_AT_FEED] += 1
+        if failed != Count.REJECTED_ERROR:                 # Newton failed, or an unstable mode:
+            self.kept_for[r, 0] = -1                       # the next solve refreshes the band
         self.counts[r, failed] += 1
         self.cause[r] = failed
         self.culprit[r] = worst if failed == Count.REJECTED_ERROR else -1
@@ -828,11 +892,21 @@ class BackwardEuler:
                 unfinished += 1
         return unfinished
 
+    @ti.kernel
+    def _restart(self, h: ti.f64):
+        for r in range(self.h.shape[0]):
+            self.h[r] = ti.min(self.h[r], h)
+
     def advance(self, n_steps: int, dt: float, clamp_v: float, between=None, resume: int | None = None) -> None:
         """Advance the simulated time n_steps * dt (dt: the loop's time quantum) adaptively;
         between(time advanced so far by the slowest rod, the accepted count at the window's
         start) after each launch; resume: that count, to go on inside a window from a checkpoint
-        (its progress per rod is the field elapsed)."""
+        (its progress per rod is the field elapsed). Where clamp_v differs from the last window's
+        (a protocol's new leg: the forcing jumps, and the last step's velocity no longer predicts
+        the next), the step restarts from dt_init, as an ODE solver restarts at a discontinuity:
+        a step across the transient that follows would pick its friction set at the step's end
+        alone, and the set depends on the path (the tips of the push diagram's rows mu = 0.35 -
+        0.40 slid back by up to 0.09 L at tol 1e-5 where AB2's stay)."""
         st = self.state
         if resume is None:
             before = int(self.counts.to_numpy()[:, Count.ACCEPTED].max())
@@ -840,6 +914,9 @@ class BackwardEuler:
         else:
             before = resume
         attempts = max(1, self.launch_work // (self.model.N * self.model.R))
+        if self.restarts and clamp_v != self.drive[None]:
+            self._restart(self.dt_init)
+        self.drive[None] = clamp_v
         self.events.t0[None] = st.t
         while self._advance(n_steps * dt, clamp_v, attempts) > 0:   # Python between launches:
             if between is not None:                                   # Ctrl-C is seen

@@ -142,8 +142,9 @@ class Integrator(Strict):
     chunk: int = Field(200_000, ge=1, description="time steps per kernel launch")
     tol: float = Field(1e-5, gt=0, lt=1, description="local error tolerance of the adaptive "
                        "implicit integrator, a fraction of L [-]")
-    dt_init: Optional[float] = Field(None, gt=0, description="implicit: first time step "
-                                     "[2 b0 / u]")
+    dt_init: Optional[float] = Field(None, gt=0, description="implicit: first time step, and the "
+                                     "step it restarts from wherever the clamp's speed changes "
+                                     "[2 b0 / u]; default 1e-3 of the step cap")
     event_tol: float = Field(0.0, ge=0, lt=1, description="implicit: a bead's switch between "
                              "sticking and sliding is located within this time [2 b0 / u] (the phase "
                              "diagrams: 1e-6 at tol 1e-5); 0: not located, which needs tol = 1e-8 "
