@@ -5,12 +5,13 @@ delta_x = 1e-4 b0, delta_t = 1e-7 (2 b0 / u): 500 u and 5 u), against the rule w
 threshold. The paper: the P boundary does not move (the slip is decided statically), and only
 the PS-CS boundary shifts, CS reaching larger mu at the small threshold.
 
-The speed threshold is an event that the implicit step must resolve: the diagrams run at the
-phase diagram's step control (phase_diagram.STEP_CONTROL: tol 1e-5, the friction switches
-located within 1e-6). Its states agree with AB2 at dt = 1e-7 on the six pushes of
-benchmarks/bench_kinetic_friction.py (x_end within 3.4e-4 L); tol 1e-5 without locating the
-switches slid mu = 0.30 and 0.40 with v_th = 5 u to CS where AB2 holds P or PS, and the diagrams
-ran at tol 1e-8.
+The speed threshold is an event that the implicit step must resolve. The diagrams without a
+threshold and at dx/dt run at the phase diagram's step control (phase_diagram.STEP_CONTROL:
+tol 1e-5, the friction switches located within 1e-6); the one at 0.01 dx/dt (5 u) runs at
+tol 1e-8 (CONTROL): there the row mu = 0.40 is not converged with the switches located (CS from
+eps_y = 0.375 at tol 1e-5, 3e-6 and 3e-7, PS at 1e-6, where AB2 at dt = 1e-7 holds PS:
+benchmarks/data/kinetic_ab2_mu0.40_v5_to0.40.json), and tol 1e-5 without locating them slid
+mu = 0.30 and 0.40 to CS where AB2 holds P or PS (benchmarks/bench_kinetic_friction.py).
 """
 from __future__ import annotations
 
@@ -25,6 +26,8 @@ DELTA_X_OVER_DELTA_T = 1e-4 * B0_PAPER / PAPER_DT
 """The SM's delta_x / delta_t [u]: its noise 1e-4 b0 over its AB2 step 1e-7 (2 b0 / u)."""
 THRESHOLDS = {"none": None, "dx/dt": DELTA_X_OVER_DELTA_T, "0.01 dx/dt": 0.01 * DELTA_X_OVER_DELTA_T}
 """The rule without a threshold (the main text) and the SM's two thresholds."""
+CONTROL = {"none": STEP_CONTROL, "dx/dt": STEP_CONTROL, "0.01 dx/dt": {"tol": 1e-8, "event_tol": 0.0}}
+"""The implicit integrator's options per threshold (above)."""
 QUICK = ((0.4, 1.0), 0.05, 0.4)
 """--quick's (mu, d_eps, eps_max): two rods that go P -> PS (a sliding rod with the threshold
 takes 30-80 s at tol 1e-8: the slip's length with v_th is tests/test_implicit.py's)."""
@@ -43,7 +46,7 @@ def kinetic_friction(out, quick: bool = False, progress: bool = False, parallel:
     for name, v_th in THRESHOLDS.items():                                               # if interrupted
         rows, model, walls[name] = push_sweep(mu, kind="push", eps_max=eps_max, d_eps=d_eps,
                                               progress=progress, parallel=parallel, store=stores[name],
-                                              integrator_options=STEP_CONTROL,
+                                              integrator_options=CONTROL[name],
                                               **({} if v_th is None else {"v_th": v_th}))
         cells[name] = [{**r, "v_th": name, "v_th_over_u": v_th if v_th else float("inf")} for r in rows]
     write_rows(out / "kinetic_friction.csv", [r for rows in cells.values() for r in rows], COLUMNS)
