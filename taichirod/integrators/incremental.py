@@ -462,16 +462,26 @@ class IncrementalMinimisation(BackwardEuler):
     def _solve_step(self, r, dt) -> ti.i32:
         """Minimise Phi, with up to ``passes`` minimisations while the friction coefficients
         change; returns the Step."""
-        ok = self._minimise(r, dt)                          # Step.SOLVED (1) or FAILED (0)
-        passes = 1
-        while ok == Step.SOLVED and self._update_friction(r, dt) > 0:
-            if passes == self.passes:                       # taken as it is
-                if ti.static(self.passes > 1):
-                    self.counts[r, Count.CHATTER] += 1
-                ok = Step.CHATTER
-            else:
-                ok = self._minimise(r, dt)
+        # One call site of _minimise: Taichi inlines every call, and two sites made the kernel's
+        # preparation 1.4x as long. _update_friction runs after every minimisation and once more
+        # after the chatter verdict, as it did as the right operand of this loop's `and`, which
+        # Taichi does not short-circuit.
+        ok, passes, again, going = Step.FAILED, 0, 1, 1
+        while going:
+            if again:
+                ok = self._minimise(r, dt)                  # Step.SOLVED (1) or FAILED (0)
                 passes += 1
+                again = 0
+            changed = self._update_friction(r, dt)
+            if ok == Step.SOLVED and changed > 0:
+                if passes == self.passes:                   # taken as it is
+                    if ti.static(self.passes > 1):
+                        self.counts[r, Count.CHATTER] += 1
+                    ok = Step.CHATTER
+                else:
+                    again = 1
+            else:
+                going = 0
         self.counts[r, Count.PASSES] += passes
         return ok
 
