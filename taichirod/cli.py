@@ -209,6 +209,7 @@ def cmd_run(args) -> int:
     except Interrupted as e:
         print(f"taichirod: interrupted at t = {e.t:.6g}; the files written so far are kept and a "
               f"checkpoint is in {out}: go on with taichirod run --resume {out}", file=sys.stderr)
+        _forget_interrupt()
         return 130
     except KeyboardInterrupt as e:
         if e.args or args.resume is not None:            # a sweep's: it says how to go on
@@ -436,11 +437,34 @@ def main(argv=None) -> int:
         args = parser().parse_args(argv)
         if getattr(args, "arch", None):
             os.environ["TAICHIROD_ARCH"] = args.arch               # runtime.py, and the workers
+        if args.verb in ("run", "study"):
+            _import_held()
         return _dispatch(args)
     except KeyboardInterrupt as e:
         print(f"taichirod: interrupted; {e.args[0] if e.args else 'the files written so far are kept'}",
               file=sys.stderr)
+        _forget_interrupt()
         return 130
+
+
+def _import_held() -> None:
+    """Import Taichi with SIGINT and SIGTERM held: one that arrived while its C++ core was being
+    initialised broke the import (ImportError: initialization failed, a traceback instead of our
+    line and 130). Held, it is raised as KeyboardInterrupt just after."""
+    held = {signal.SIGINT, signal.SIGTERM}
+    signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    try:
+        import taichi  # noqa: F401
+    finally:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, held)
+
+
+def _forget_interrupt() -> None:
+    """CPython ends by SIGINT (status -2, not ours) once a KeyboardInterrupt has left code that a C
+    extension ran through PyRun_String (pybind11's and PyO3's exec, in the imports of Taichi,
+    pydantic, scipy), even when it was caught later; running code that way again resets that."""
+    import ctypes
+    ctypes.pythonapi.PyRun_SimpleString(b"pass")
 
 
 def _dispatch(args) -> int:

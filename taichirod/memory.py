@@ -17,9 +17,9 @@ from pathlib import Path
 
 BYTES_PER_BEAD = {                  # (integrator, dim, self-contact) -> bytes per bead
     ("ab2", 2, False): 140, ("ab2", 2, True): 300, ("ab2", 3, False): 210, ("ab2", 3, True): 360,
-    ("implicit", 2, False): 410, ("implicit", 2, True): 10_200,
-    ("implicit", 3, False): 750, ("implicit", 3, True): 15_400,
-}
+    ("implicit", 2, False): 410 + 176, ("implicit", 2, True): 10_200 + 176,
+    ("implicit", 3, False): 750 + 408, ("implicit", 3, True): 15_400 + 408,
+}                                   # (+ the kept band, implicit.J: (2 w + 1) D 8 bytes, counted)
 MARGIN = 1.25
 FIXED = 150e6                       # the runtime and the compiled kernels [bytes]
 FRAME_BYTES = (2000, 100)           # a VTK frame: fixed + per bead (all point fields, measured 4 kB
