@@ -153,13 +153,11 @@ def main(argv=None) -> int:
            f"{'shape real':>10} {'eps_real':>8} {'speed x':>8} {'err x nom':>9} {'err x real':>10}")
     print(hdr)
     print("-" * len(hdr))
-    print(f"{'pyelastica':10} {PYEL_CLAMP:12} {N:3d} {sp['wall_s_median']:10.4g} "
-          f"{sp['shape_error_nominal']:13.2e} {sp['shape_error_real_strain']:10.2e} "
-          f"{sp['eps_real']:8.4f} {1.0:8.0f} {1.0:9.2f} {1.0:10.2f}")
-    print(f"{'taichirod':10} {TR_CLAMP:12} {N:3d} {st['wall_s_median']:10.4g} "
-          f"{st['shape_error_nominal']:13.2e} {st['shape_error_real_strain']:10.2e} "
-          f"{st['eps_real']:8.4f} {speed:8.0f} {ratios['shape_error_nominal']:9.2f} "
-          f"{ratios['shape_error_real_strain']:10.2f}")
+    for code, clamp, sm, x in (("pyelastica", PYEL_CLAMP, sp, (1.0, 1.0, 1.0)),
+                               ("taichirod", TR_CLAMP, st, (speed, *(ratios[m] for m in METRICS)))):
+        print(f"{code:10} {clamp:12} {N:3d} {sm['wall_s_median']:10.4g} "
+              f"{sm['shape_error_nominal']:13.2e} {sm['shape_error_real_strain']:10.2e} "
+              f"{sm['eps_real']:8.4f} {x[0]:8.0f} {x[1]:9.2f} {x[2]:10.2f}")
 
     def yes(b):
         return "met" if b else "NOT met"

@@ -257,10 +257,9 @@ class BackwardEuler:
 
     @ti.func
     def _reformable(self, r) -> ti.i32:
-        """1 if the kept band may stand in for the chain's at a new solve: computed for the same
-        moving beads, fewer than KEEP solves ago, and no contact pair has changed since."""
+        """1 if the kept band was computed for the same moving beads, fewer than KEEP solves ago."""
         same = self.kept_for[r, 0] == self.state.first(r) and self.kept_for[r, 1] == self.state.n_free[r]
-        return ti.cast(same and self.age[r] < KEEP and not self._contacts_changed(r), ti.i32)
+        return ti.cast(same and self.age[r] < KEEP, ti.i32)
 
     @ti.func
     def _reform(self, r, dt):
@@ -501,9 +500,10 @@ class BackwardEuler:
         it = self.iters[r]
         solved = -1
         if self.refresh[r] == NO_REFRESH:                  # modified Newton: refresh every
-            if it == 0 and self._reformable(r):            # REFRESH, and when the contact
-                self.refresh[r] = REFORM                   # pairs change; a new solve starts
-            elif it % REFRESH == 0 or self._contacts_changed(r):   # from the kept band
+            changed = self._contacts_changed(r)            # REFRESH, and when the contact pairs
+            if it == 0 and self._reformable(r) and not changed:   # change; a new solve starts
+                self.refresh[r] = REFORM                   # from the kept band
+            elif it % REFRESH == 0 or changed:
                 self.refresh[r] = 0
             else:
                 self.refresh[r] = REFRESHED
@@ -894,6 +894,7 @@ class BackwardEuler:
 
     @ti.kernel
     def _restart(self, h: ti.f64):
+        """Each rod's next step at most h."""
         for r in range(self.h.shape[0]):
             self.h[r] = ti.min(self.h[r], h)
 
@@ -914,9 +915,10 @@ class BackwardEuler:
         else:
             before = resume
         attempts = max(1, self.launch_work // (self.model.N * self.model.R))
-        if self.restarts and clamp_v != self.drive[None]:
-            self._restart(self.dt_init)
-        self.drive[None] = clamp_v
+        if self.restarts:
+            if clamp_v != self.drive[None]:
+                self._restart(self.dt_init)
+            self.drive[None] = clamp_v
         self.events.t0[None] = st.t
         while self._advance(n_steps * dt, clamp_v, attempts) > 0:   # Python between launches:
             if between is not None:                                   # Ctrl-C is seen
