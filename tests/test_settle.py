@@ -22,23 +22,21 @@ def feed(settle, **options):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="a known defect: settling holds beads of the laid line that the forming "
-                   "loop drags; where they rest (after ~8 of the 14 L_g fed) the next beads buckle otherwise, and the "
-                   "string ends up to 0.13 L_g (beads) and 0.26 L_g (segments with friction) from the whole "
-                   "string solved at every step, which halving the step moves by only 0.02 L_g")
 @pytest.mark.parametrize("options", [{"diameter_over_Lg": 0.25, "k_ex_ratio": 3.0},
                                      {"diameter_over_Lg": 0.05, "contact": "segments", "mu_self": 0.3}],
                          ids=["beads", "segments with friction"])
 def test_settling_lays_the_string_that_solving_every_bead_lays(options):
     # A 14 L_g feed from H = 2 L_g (a line laid, then the first loop begins): beads sleep
-    # (slept bead-steps > 0; measured: ~2 beads per step, the line is dragged as the loop
-    # forms), an audit every AUDIT steps, and every bead ends within 2% of L_g of where it
-    # ends with the whole string solved at every step (measured 0.7%), its loops the same to
-    # 0.02 of a turn.
+    # (slept bead-steps > 0; measured: 1326 and 1306 in 2140 steps: the laid line is dragged
+    # as the loop forms, its beads slip by more than CREEP eps and stay awake), an audit every
+    # AUDIT steps, and every bead ends within 0.2% of L_g of where it ends with the whole string
+    # solved at every step (measured 7.7e-5 and 9.2e-5 L_g; 0.13 and 0.26 L_g while beads on
+    # the friction threshold, creeping below SETTLE_MOVE / SETTLE_STEPS a step, could rest), its
+    # loops the same to 0.02 of a turn.
     x_ref, _, coil_ref, model = feed(False, **options)
     x, stats, coil, _ = feed(True, **options)
     L_g = float(model.L_g[0])
     assert stats["slept"][0] > 0
     assert stats["audits"][0] >= stats["accepted"][0] // (AUDIT + 1)
-    assert np.abs(x - x_ref).max() < 0.02 * L_g
+    assert np.abs(x - x_ref).max() < 2e-3 * L_g
     assert coil.rows[-1]["n_loops"] == pytest.approx(coil_ref.rows[-1]["n_loops"], abs=0.02)

@@ -35,7 +35,7 @@ from ..forces.substrate import lj_normal
 from ..friction import FREE, SLIP, STICK
 from .implicit import BackwardEuler, Count, Step
 from .pair_friction import PairFriction
-from .settle import Settling
+from .settle import CREEP, Settling
 
 SLID = 1e-3          # a bead slid when its friction reached (1 - SLID) c_i: |u_t| > ~22 eps
 MAX_NEWTON = 60      # Newton iterations per step before it is halved
@@ -92,7 +92,7 @@ class IncrementalMinimisation(BackwardEuler):
         self.stale.fill(1)
         self.h.fill(self.increment)
         self.settle = settle
-        self.settling = Settling(model, state)
+        self.settling = Settling(model, state, self._slid)
         self.max_move = MAX_MOVE * 2.0 * model.sigma if model.terms.self_contact else math.inf
         self.has_pair_friction = model.terms.self_friction and model.terms.self_contact
         self.pairs = (PairFriction(model, state, self.contact, self.xn, self.eps, SLIP_LENGTH * self.eps)
@@ -410,6 +410,17 @@ class IncrementalMinimisation(BackwardEuler):
         return changed
 
     @ti.func
+    def _slid(self, r, i, xn: ti.template()) -> ti.i32:
+        """1 if bead i slipped by more than CREEP eps in the step from xn, on the substrate or
+        against another string: its friction above c / sqrt(1 + 1 / CREEP^2) (settle.py)."""
+        d = self.state.x[r, i] - xn[r, i]
+        d[1] = 0.0
+        slid = ti.cast(self.c[r, i] > 0.0 and d.norm() > CREEP * self.eps, ti.i32)
+        if ti.static(self.has_pair_friction):
+            slid |= self.pairs.sliding[r, i]
+        return slid
+
+    @ti.func
     def _friction(self, r, i):
         """The friction force of bead i in the last step, -c u / sqrt(|u|^2 + eps^2)."""
         d = self.state.x[r, i] - self.xn[r, i]
@@ -491,6 +502,8 @@ class IncrementalMinimisation(BackwardEuler):
         for i in range(self.state.first(r), self.state.n_free[r]):
             v[r, i] = (x[r, i] - self.xn[r, i]) / dt
         if ti.static(self.settle):
+            if ti.static(self.has_pair_friction):
+                self.pairs.mark(r, CREEP * self.eps)
             self.settling.after(r, self.xn)
         self.state.release(r, clamp_v)
         self.longest[r] = ti.max(self.longest[r], dt)

@@ -2,17 +2,17 @@
 
 A coil is laid in chain order, the tip first, and on a frictional floor the part laid long ago
 no longer moves. A bead that has stayed within SETTLE_MOVE of where it was for SETTLE_STEPS
-steps is asleep: held where it is, it exerts its forces on the moving beads (bonds, bending and
-contacts that reach one) but has no Newton row, and its contacts with moving beads are one-sided
-terms in the chain's band, not Woodbury terms. Once every bead before it sleeps too, it joins
-the beads 0 .. n_rest - 1 (State.n_rest), which no loop of the solver visits: a step then costs
-the moving part (the hanging string and the newest loops), not the whole coil.
-Every AUDIT steps one step is solved for the whole string; a resting bead that moves in it by
-more than SETTLE_MOVE wakes: a loop that a new one pushes off the pile slides as it would have.
-Between audits a resting bead is held: what it would have done is a creep the audit step makes
-up (the friction's creep length per step, or a drift below SETTLE_MOVE over the AUDIT steps),
-or a slide that starts up to AUDIT steps late. Checked against the whole string solved at every
-step (tests/test_settle.py).
+steps, slipping by less than CREEP eps (eps the friction's creep length) in each of them on the
+substrate and against another string, is asleep: held where it is, it exerts its forces on the
+moving beads (bonds, bending and contacts that reach one) but has no Newton row, and its contacts
+with moving beads are one-sided terms in the chain's band, not Woodbury terms. Once every bead
+before it sleeps too, it joins the beads 0 .. n_rest - 1 (State.n_rest), which no loop of the
+solver visits: a step then costs the moving part (the hanging string and the newest loops), not
+the whole coil. Every AUDIT steps one step is solved for the whole string; a resting bead that
+moves in it by more than SETTLE_MOVE, or slips, wakes: a loop that a new one pushes off the pile
+slides as it would have. Between audits a resting bead is held: what it would have done is a
+creep below CREEP eps a step, or a slide that starts up to AUDIT steps late. Checked against the
+whole string solved at every step (tests/test_settle.py).
 """
 import taichi as ti
 
@@ -25,15 +25,25 @@ SETTLE_MOVE = 1e-3
 AUDIT = 50
 """Steps between the steps solved for the whole string."""
 
+CREEP = 3.0
+"""A bead rests only while its slip in a step stays below CREEP eps: its friction below
+c / sqrt(1 + 1 / CREEP^2) = 0.95 c, stuck with a margin. The smoothed friction at f = |friction| / c
+slips eps / sqrt(1 / f^2 - 1) a step: a bead of a line dragged on the threshold (f ~ 0.99: 7 eps
+a step at eps = 1e-6 b0) is slower than SETTLE_MOVE / SETTLE_STEPS, and held it is not dragged
+(tests/test_settle.py: 0.13-0.26 L_g off the string solved whole without this test; 1e-4 L_g
+with it, 0.016 L_g at CREEP = 10)."""
+
 MOVING = 4
 """The beads before the clamp pair that always move (the newest part of the string)."""
 
 
 @ti.data_oriented
 class Settling:
-    def __init__(self, model, state):
+    def __init__(self, model, state, slid):
+        """slid: the solver's ti.func (r, bead, xn) -> 1 if the bead slipped by more than CREEP
+        eps in the step from xn."""
         R, N, D = model.R, model.N, model.dim
-        self.model, self.state = model, state
+        self.model, self.state, self.slid = model, state, slid
         self.anchor = ti.field(ti.types.vector(D, ti.f64), shape=(R, N))  # where it was still from
         self.still = ti.field(ti.i32, shape=(R, N))         # steps it has been still
         self.since_audit = ti.field(ti.i32, shape=R)        # steps since the last audit
@@ -58,14 +68,14 @@ class Settling:
     @ti.func
     def after(self, r, xn: ti.template()):
         """After an accepted step from xn: count the still beads; after an audit, wake the resting
-        beads that moved faster than the drift (and all after them); else let the still ones rest."""
+        beads that moved faster than the drift or slipped (and all after them); else let the still ones rest."""
         x, v, n_rest = ti.static(self.state.x, self.state.v, self.state.n_rest)
         b0 = ti.static(self.model.b0)
         nf = self.state.n_free[r]
         self.slept[r] += n_rest[r]
         for i in range(n_rest[r], nf):
             self.slept[r] += self.asleep(r, i)
-            if (x[r, i] - self.anchor[r, i]).norm() > SETTLE_MOVE * b0:
+            if (x[r, i] - self.anchor[r, i]).norm() > SETTLE_MOVE * b0 or self.slid(r, i, xn):
                 self.anchor[r, i] = x[r, i]
                 self.still[r, i] = 0
             else:
@@ -76,7 +86,7 @@ class Settling:
             self.since_audit[r] = 0
             n_rest[r] = self.resting[r]
             for i in range(nf):
-                if (x[r, i] - xn[r, i]).norm() > SETTLE_MOVE * b0:
+                if (x[r, i] - xn[r, i]).norm() > SETTLE_MOVE * b0 or self.slid(r, i, xn):
                     if self.still[r, i] >= SETTLE_STEPS:
                         self.woken[r] += 1
                     self.still[r, i] = 0
