@@ -18,12 +18,17 @@ n_loops >= STEADY_LOOPS, with their spread (steady_coil).
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from .base import Observer, Snapshot
 
 COLUMNS = ["contact_length", "n_loops", "coil_radius", "overlap_max"]
 TWO_PI = 2.0 * np.pi
+
+
+def _tree(points):
+    """A k-d tree of the points (scipy.spatial, 0.4 s to import, only where a run has a coil to draw)."""
+    from scipy.spatial import cKDTree
+    return cKDTree(points)
 
 
 def segment_distance(a0, a1, b0, b1) -> np.ndarray:
@@ -49,9 +54,9 @@ def max_interpenetration(x: np.ndarray, sigma: float, gap: int = 2, segments: bo
         return float("nan")
     if segments:
         mid, bond = 0.5 * (x[1:] + x[:-1]), np.linalg.norm(np.diff(x, axis=0), axis=1)
-        pairs = cKDTree(mid).query_pairs(2.0 * sigma + bond.max(), output_type="ndarray")
+        pairs = _tree(mid).query_pairs(2.0 * sigma + bond.max(), output_type="ndarray")
     else:
-        pairs = cKDTree(x).query_pairs(2.0 * sigma, output_type="ndarray")
+        pairs = _tree(x).query_pairs(2.0 * sigma, output_type="ndarray")
     pairs = pairs[np.abs(pairs[:, 0] - pairs[:, 1]) >= gap]
     if len(pairs) == 0:
         return 0.0
@@ -168,13 +173,13 @@ def laid_end(x: np.ndarray, touching: np.ndarray, model, n_free: int) -> int:
     if model.segments:
         mid, bond = 0.5 * (x[1:n_free] + x[:n_free - 1]), np.linalg.norm(np.diff(x[:n_free], axis=0), axis=1)
         if len(mid):
-            near = cKDTree(mid).query_ball_point(x[:n_free], 1.05 * d + 0.5 * bond.max())
+            near = _tree(mid).query_ball_point(x[:n_free], 1.05 * d + 0.5 * bond.max())
             for i in free:
                 j = np.array([j for j in near[i] if j + 1 <= i - model.segment_gap], dtype=int)
                 if len(j):
                     resting[i] |= segment_distance(x[[i] * len(j)], x[[i] * len(j)], x[j], x[j + 1]).min() < 1.05 * d
     else:
-        for i, js in enumerate(cKDTree(x[:n_free]).query_ball_point(x[:n_free], 1.05 * d)):
+        for i, js in enumerate(_tree(x[:n_free]).query_ball_point(x[:n_free], 1.05 * d)):
             resting[i] |= any(j <= i - model.chain_gap for j in js)
     hits = np.nonzero(resting)[0]
     return int(hits.max()) if len(hits) else -1
