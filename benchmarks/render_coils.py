@@ -1,9 +1,9 @@
 """The committed movies of the coiling study's coils (renders/coil_*.gif, .png), from the run
-folders of benchmarks/bench_coiling_study.py: the camera on the coil (from above and to the
-side, the clamp out of view), the tube at the string's contact radius, coloured by the
-friction mode (free, stick, slip).
+folders of benchmarks/bench_coiling_study.py (RUNS/coiling_study) and bench_stacked_coil.py
+(RUNS/stacked_coil): the camera on the coil (from above and to the side, the clamp out of view),
+the tube at the string's contact radius, coloured by the friction mode (free, stick, slip).
 
-    python benchmarks/render_coils.py [--out runs/coiling_study]
+    python benchmarks/render_coils.py [--runs runs] [coil_steady] [coil_stacked]
 """
 import argparse
 from pathlib import Path
@@ -15,9 +15,9 @@ from taichirod.render import render_series
 from taichirod.studies.coiling import coil_model, feed_folder
 
 HERE = Path(__file__).parent
-MOVIES = {"coil_steady": ("laying", 3.0, 0.05), "coil_stacked": ("thin_mu_self1_45", 3.0, 0.05)}
-"""movie -> (study set, H / L_g, d / L_g): the laying alone, and the stacked coil of a thin string
-with friction between string and string."""
+MOVIES = {"coil_steady": ("coiling_study/laying", 3.0, 0.05), "coil_stacked": ("stacked_coil/seed1", 3.0, 0.05)}
+"""movie -> (study folder under RUNS, H / L_g, d / L_g): the laying alone, and the stacked coil of
+a thin string with friction between string and string (mu_self = 1, the feeder's noise of seed 1)."""
 
 
 def coil_camera(pvd: Path, L_g: float) -> dict:
@@ -34,11 +34,15 @@ def coil_camera(pvd: Path, L_g: float) -> dict:
 
 def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--out", default="runs/coiling_study", help="folder of the studies")
+    p.add_argument("--runs", default="runs", help="folder of the benchmarks' studies")
+    p.add_argument("movies", nargs="*", help=f"the movies to render, of {', '.join(MOVIES)} (default all)")
     args = p.parse_args()
+    if set(args.movies) - set(MOVIES):
+        p.error(f"unknown movie: {', '.join(sorted(set(args.movies) - set(MOVIES)))}")
     L_g = float(coil_model(fed=1.0).L_g[0])
-    for name, (study, h, d) in MOVIES.items():
-        pvd = feed_folder(Path(args.out) / study, h) / "series.pvd"
+    for name in args.movies or MOVIES:
+        study, h, d = MOVIES[name]
+        pvd = feed_folder(Path(args.runs) / study, h) / "series.pvd"
         files = render_series(pvd, out_png=HERE.parent / "renders" / f"{name}.png",
                               movie=HERE.parent / "renders" / f"{name}.gif", field="friction",
                               tube_radius=0.5 * d * L_g, window_size=(480, 320), fps=20,
