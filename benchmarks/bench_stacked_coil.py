@@ -7,9 +7,9 @@ one ingredient at a time:
 - seed1, seed2, seed3: other draws of the feeder's noise (the pattern a feed lays is one
   realisation: an ensemble says how often a stacked steady coil forms, and its spread);
 - Q100: the feed 10x slower (Q = 100, the laying's quasi-static limit within ~1%); mu_self2:
-  twice the friction between strings; mu1, mu1_seed1: the substrate's mu = 1 = mu_self (a loop on
-  the pile and one on the substrate then lie on floors of the same friction): physics, not numerics, so
-  not in the error bar.
+  twice the friction between strings; mu1, mu1_seed1: the substrate's mu = 1 = mu_self (a loop
+  on the pile and one on the substrate then lie on floors of the same friction): physics, not
+  numerics, so not in the error bar.
 Each set is one coiling study in OUT/<name>/ (a rerun skips the feeds it finds there). Writes
 benchmarks/results/stacked_coil.json and prints, per feed, what formed, R_C / L_g and the wall
 time, then R_C over the draws of the noise that formed a steady coil and its error bar
@@ -75,8 +75,8 @@ def main():
     if args.set:
         return
     bar = error_bar(rows)
-    result = {"H_over_Lg": H, "fed_over_Lg": FED, "sets": {n: {"options": SETS[n], **{k: rows[n][k] for k in KEEP}}
-                                                           for n in rows}, "R_C": bar}
+    sets = {n: {"options": SETS[n], **{k: rows[n][k] for k in KEEP}} for n in rows}
+    result = {"H_over_Lg": H, "fed_over_Lg": FED, "sets": sets, "R_C": bar}
     (HERE / "results" / "stacked_coil.json").write_text(json.dumps(result, indent=1, default=float))
     print(f"R_C / L_g = {bar['R_C_over_Lg']:.4f} +- {bar['error']:.4f}  (steady in {bar['steady_draws']} draws, "
           f"their sd {bar['draws_sd']:.4f}, standard error {bar['standard_error']:.4f}, changes "

@@ -92,7 +92,8 @@ class IncrementalMinimisation(BackwardEuler):
         self.stale.fill(1)
         self.h.fill(self.increment)
         self.settle = settle
-        self.settling = Settling(model, state, self._slid)
+        self.settling = Settling(model, state, self._slipped)
+        self.creep = CREEP * self.eps                          # settle.py's slip per step
         self.max_move = MAX_MOVE * 2.0 * model.sigma if model.terms.self_contact else math.inf
         self.has_pair_friction = model.terms.self_friction and model.terms.self_contact
         self.pairs = (PairFriction(model, state, self.contact, self.xn, self.eps, SLIP_LENGTH * self.eps)
@@ -410,15 +411,15 @@ class IncrementalMinimisation(BackwardEuler):
         return changed
 
     @ti.func
-    def _slid(self, r, i, xn: ti.template()) -> ti.i32:
+    def _slipped(self, r, i) -> ti.i32:
         """1 if bead i slipped by more than CREEP eps in the step from xn, on the substrate or
         against another string: its friction above c / sqrt(1 + 1 / CREEP^2) (settle.py)."""
-        d = self.state.x[r, i] - xn[r, i]
+        d = self.state.x[r, i] - self.xn[r, i]
         d[1] = 0.0
-        slid = ti.cast(self.c[r, i] > 0.0 and d.norm() > CREEP * self.eps, ti.i32)
+        slipped = ti.cast(self.c[r, i] > 0.0 and d.norm() > self.creep, ti.i32)
         if ti.static(self.has_pair_friction):
-            slid |= self.pairs.sliding[r, i]
-        return slid
+            slipped |= self.pairs.slipped[r, i]
+        return slipped
 
     @ti.func
     def _friction(self, r, i):
@@ -503,7 +504,7 @@ class IncrementalMinimisation(BackwardEuler):
             v[r, i] = (x[r, i] - self.xn[r, i]) / dt
         if ti.static(self.settle):
             if ti.static(self.has_pair_friction):
-                self.pairs.mark(r, CREEP * self.eps)
+                self.pairs.mark(r, self.creep)
             self.settling.after(r, self.xn)
         self.state.release(r, clamp_v)
         self.longest[r] = ti.max(self.longest[r], dt)

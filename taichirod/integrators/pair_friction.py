@@ -36,7 +36,7 @@ class PairFriction:
         self.c = ti.field(ti.f64, shape=(R, M))                        # mu N, lagged
         self.m = ti.field(ti.i32, shape=R)                             # pairs with friction
         self.dropped = ti.field(ti.i32, shape=R)                       # most pairs beyond capacity
-        self.sliding = ti.field(ti.i32, shape=(R, N))                  # 1: a pair of the bead slid
+        self.slipped = ti.field(ti.i32, shape=(R, N))                  # 1: a pair of the bead slipped (mark)
 
     @ti.func
     def _relative(self, r, i, j, s, t, y: ti.template(), yn: ti.template()):
@@ -90,17 +90,17 @@ class PairFriction:
 
     @ti.func
     def mark(self, r, creep):
-        """sliding = 1 on the beads of the pairs whose contact points slipped by more than creep
-        in the step."""
+        """slipped = 1 on the beads of the pairs whose contact points slipped by more than creep
+        in the step, 0 on the others."""
         for i in range(self.model.N):
-            self.sliding[r, i] = 0
+            self.slipped[r, i] = 0
         for p in range(self.m[r]):
             if self.slip(r, p).norm() > creep:
                 for q in range(self.contact.members):
                     bead, weight = self.contact.member(self.p_i[r, p], self.p_j[r, p], self.p_s[r, p],
                                                        self.p_t[r, p], q)
                     if weight != 0.0:
-                        self.sliding[r, bead] = 1
+                        self.slipped[r, bead] = 1
 
     @ti.func
     def energy(self, r) -> ti.f64:

@@ -39,11 +39,11 @@ MOVING = 4
 
 @ti.data_oriented
 class Settling:
-    def __init__(self, model, state, slid):
-        """slid: the solver's ti.func (r, bead, xn) -> 1 if the bead slipped by more than CREEP
-        eps in the step from xn."""
+    def __init__(self, model, state, slipped):
+        """slipped: the solver's ti.func (r, bead) -> 1 if the bead slipped by more than CREEP
+        eps in the step just taken."""
         R, N, D = model.R, model.N, model.dim
-        self.model, self.state, self.slid = model, state, slid
+        self.model, self.state, self.slipped = model, state, slipped
         self.anchor = ti.field(ti.types.vector(D, ti.f64), shape=(R, N))  # where it was still from
         self.still = ti.field(ti.i32, shape=(R, N))         # steps it has been still
         self.since_audit = ti.field(ti.i32, shape=R)        # steps since the last audit
@@ -75,7 +75,7 @@ class Settling:
         self.slept[r] += n_rest[r]
         for i in range(n_rest[r], nf):
             self.slept[r] += self.asleep(r, i)
-            if (x[r, i] - self.anchor[r, i]).norm() > SETTLE_MOVE * b0 or self.slid(r, i, xn):
+            if (x[r, i] - self.anchor[r, i]).norm() > SETTLE_MOVE * b0 or self.slipped(r, i):
                 self.anchor[r, i] = x[r, i]
                 self.still[r, i] = 0
             else:
@@ -86,7 +86,7 @@ class Settling:
             self.since_audit[r] = 0
             n_rest[r] = self.resting[r]
             for i in range(nf):
-                if (x[r, i] - xn[r, i]).norm() > SETTLE_MOVE * b0 or self.slid(r, i, xn):
+                if (x[r, i] - xn[r, i]).norm() > SETTLE_MOVE * b0 or self.slipped(r, i):
                     if self.still[r, i] >= SETTLE_STEPS:
                         self.woken[r] += 1
                     self.still[r, i] = 0
