@@ -20,7 +20,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
 OLD = [(tol, 0.0) for tol in (1e-5, 1e-6, 1e-7, 3e-8, 1e-8)]
-NEW = [(1e-4, 1e-6), (1e-5, 1e-6), (1e-5, 1e-7), (1e-6, 1e-6)]
+NEW = [(1e-4, 1e-6), (1e-5, 1e-6), (1e-5, 1e-7), (1e-6, 1e-6), (1e-5, 1e-5), (1e-4, 1e-5)]
 REFERENCE = (1e-8, 0.0)
 
 

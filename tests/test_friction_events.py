@@ -65,6 +65,10 @@ def test_slip_starts_when_the_load_reaches_mu_n():
     stats = sim.integrator.stats()
     assert stats["events"] == [1] and snap.x[0, 0, 0] != 0.0     # it slipped, once
     assert abs(stats["last_event_t"][0] - t_star) <= event_tol
+    # Bracketed (friction_events: the attempt that switched is the upper end), the instant is
+    # found in a few attempts: 5 here, where approaching it from the accepted state alone took 9
+    # (and ~80 a switch on the push diagram's rows, its interpolated instant 4x short).
+    assert stats["event_steps"][0] <= 6
 
 
 @pytest.mark.parametrize("case", ["mu0.325_none_to0.35",

@@ -6,20 +6,28 @@ slip -> stick, SM Eq. 9, or from sticking onto the threshold |T~| = mu N), and g
 speed along its direction, for a bead sliding on the threshold (it sticks once that turns back).
 Backward Euler applies the friction mode of the step's end over the whole step, so a step that
 holds a switch places it at the step's start; the local error estimate does not see that kink
-(implicit._error leaves those beads out). Here the switch's instant is estimated by linear
-interpolation of g between the accepted state and the step's solve in the old mode (zero if g
-was already past the switch, one half where g does not bracket it), and the step is taken only
-if that instant lies within event_tol of its start. Otherwise it is retried from the accepted
-state's modes up to event_tol / 2 before the estimate (regula falsi), and the step after that
-approach, at the size before the event, holds the switch near its start. The step size does not
-shrink to a tolerance that must hold everywhere.
+(implicit._error leaves those beads out). Here a step is taken only if its switches lie within
+event_tol of its start. The instant is found by bracketing: an attempt that switched further in
+is the bracket's upper end (its end, and g there in the old mode), the accepted state its lower
+end, and the switch's instant is estimated by linear interpolation of g between them (zero if g
+is already past the switch). The next attempt steps to event_tol / 2 before that estimate (an
+approach, accepted if nothing switches in it: the lower end moves up; else it is the new upper
+end), or, once the estimate is within event_tol, to event_tol / 2 beyond it: the step that holds
+the switch near its start. Where the lower end has moved twice running, the upper end's g is
+halved (the Illinois rule), so that a g far from linear over the bracket (the estimate 4x short
+of the instant, measured) does not leave the upper end standing and the approach creeping.
+Where g does not bracket the switch (the attempt's g in the old mode has not crossed: the switch
+came from the friction set's own rules), the retry halves the step, and once the upper end's g
+no longer brackets it (that sample came from another start: a long step can switch a bead that
+shorter ones do not) the step resumes its size before the event, as it does after the switch.
+The step size does not shrink to a tolerance that must hold everywhere.
 """
 import taichi as ti
 
 from ..friction import FREE, STICK
 
 NONE, APPROACH = 0, 1
-"""pending[r]: no event being located; stepping up to one (h_resume holds the step size before it)."""
+"""pending[r]: no event being located; bracketing one (h_resume holds the step size before it)."""
 THETA_MAX = 0.9   # the estimated fraction of a step at which a switch falls is at most this (halving: 0.5)
 
 
@@ -31,6 +39,11 @@ class FrictionEvents:
         self.g_acc = ti.field(ti.f64, shape=(R, N))         # its switching function g there
         self.g_old = ti.field(ti.f64, shape=(R, N))         # g at the last solve in that mode
         self.g_end = ti.field(ti.f64, shape=(R, N))         # g at the last check of the friction set
+        self.g_hi = ti.field(ti.f64, shape=(R, N))          # g at the bracket's upper end (beads switched there)
+        self.switched_hi = ti.field(ti.i32, shape=(R, N))   # 1: the bead switched at the upper end
+        self.t_hi = ti.field(ti.f64, shape=R)               # the upper end's time [2 b0 / u]
+        self.illinois = ti.field(ti.f64, shape=R)           # the factor on g_hi (halved: Illinois)
+        self.lower_moves = ti.field(ti.i32, shape=R)        # approaches accepted since the upper end moved
         self.h_resume = ti.field(ti.f64, shape=R)           # the step size before the event
         self.pending = ti.field(ti.i32, shape=R)            # NONE, APPROACH
         self.at = ti.field(ti.f64, shape=R)                 # the estimated instant of the last switch located
@@ -53,6 +66,20 @@ class FrictionEvents:
         return ti.cast(was != FREE and mode != FREE and (was == STICK) != (mode == STICK), ti.i32)
 
     @ti.func
+    def fraction(self, r, i, g1) -> ti.f64:
+        """Where, as a fraction of the way from the accepted state to a state at which bead i's g
+        in its old mode is g1, g crosses zero (linear interpolation; 0: already past it there;
+        -1: g1 does not bracket it)."""
+        g0 = self.g_acc[r, i]
+        sign = 1.0 if self.mode_acc[r, i] == STICK else -1.0   # g's sign once switched
+        th = -1.0
+        if sign * g0 >= 0.0:
+            th = 0.0                                       # past the switch already
+        elif sign * g1 > 0.0 and ti.abs(g0) < 1e30:
+            th = g0 / (g0 - g1)
+        return th
+
+    @ti.func
     def instant(self, r, modes: ti.template(), n):
         """(how many of beads 0 .. n-1 switched in the attempt, the earliest estimated instant of
         those switches as a fraction of its step), in one pass."""
@@ -60,35 +87,61 @@ class FrictionEvents:
         for i in range(n):
             if self.switched(r, i, modes[r, i]):
                 k += 1
-                g0, g1 = self.g_acc[r, i], self.g_old[r, i]
-                sign = 1.0 if self.mode_acc[r, i] == STICK else -1.0   # g's sign once switched
-                th = 0.5
-                if sign * g0 >= 0.0:
-                    th = 0.0                               # past the switch already
-                elif sign * g1 > 0.0 and ti.abs(g0) < 1e30:
-                    th = g0 / (g0 - g1)
-                theta = ti.min(theta, th)
+                th = self.fraction(r, i, self.g_old[r, i])
+                theta = ti.min(theta, th if th >= 0.0 else 0.5)     # no bracket: halve
         return k, theta
 
     @ti.func
-    def retry(self, r, dt, h, theta, modes: ti.template(), n) -> ti.f64:
-        """The attempt dt held a switch at theta dt > tol: the modes go back to the accepted
-        state's (the retry solves from it, so that g_old is g in those modes), and the next step
-        size is returned, up to tol / 2 before the switch's estimated instant."""
+    def toward(self, gap, span) -> ti.f64:
+        """The next attempt, the switch estimated ``gap`` ahead and the bracket's upper end ``span``
+        ahead: an approach to tol / 2 before it, or, within tol, the step to tol / 2 beyond it."""
+        h = gap - 0.5 * self.tol
+        if gap <= self.tol:
+            h = ti.min(span, gap + 0.5 * self.tol)
+        return h
+
+    @ti.func
+    def retry(self, r, t_end, dt, h, theta, modes: ti.template(), n) -> ti.f64:
+        """The attempt dt, ending at t_end, held a switch at theta dt > tol: it becomes the
+        bracket's upper end, the modes go back to the accepted state's (the retry solves from
+        it, so that g_old is g in those modes), and the next step size is returned."""
         if self.pending[r] == NONE:
             self.h_resume[r] = ti.max(h, dt)
         self.pending[r] = APPROACH
+        self.t_hi[r] = t_end
+        self.illinois[r] = 1.0
+        self.lower_moves[r] = 0
         for i in range(n):
+            self.switched_hi[r, i] = self.switched(r, i, modes[r, i])
+            self.g_hi[r, i] = self.g_old[r, i]
             modes[r, i] = self.mode_acc[r, i]
-        return theta * dt - 0.5 * self.tol
+        return self.toward(theta * dt, dt)
 
     @ti.func
-    def after(self, r, h) -> ti.f64:
-        """A step was accepted: the next step size, from h, the error control's (after an
-        approach: at least the size before the event)."""
+    def after(self, r, t, h, switches, n) -> ti.f64:
+        """A step was accepted, ending at t, holding ``switches`` switches: the next step size,
+        from h, the error control's (while an event is bracketed: toward it, at most the size
+        before it; once it is held, or nothing switched up to within tol / 2 of the upper end,
+        or g there no longer brackets the switch (that sample came from another start, and a
+        long step may switch a bead that shorter ones do not), at least that size). Call after
+        keep."""
         if self.pending[r] != NONE:
-            h = ti.max(h, self.h_resume[r])
-            self.pending[r] = NONE
+            span = self.t_hi[r] - t
+            theta = 2.0
+            if switches == 0 and span > 0.5 * self.tol:   # an approach: the lower end moved up
+                theta = 1.0
+                self.lower_moves[r] += 1
+                if self.lower_moves[r] >= 2:
+                    self.illinois[r] *= 0.5
+                for i in range(n):
+                    if self.switched_hi[r, i]:
+                        th = self.fraction(r, i, self.illinois[r] * self.g_hi[r, i])
+                        theta = ti.min(theta, th if th >= 0.0 else 2.0)
+            if theta <= 1.0:
+                h = ti.min(self.h_resume[r], self.toward(theta * span, span))
+            else:                                          # held, passed, or no longer bracketed
+                h = ti.max(h, self.h_resume[r])
+                self.pending[r] = NONE
         return h
 
     @ti.func

@@ -790,13 +790,14 @@ class BackwardEuler:
             done = t + dt
             if switches > 0:
                 events.at[r] = events.t0[None] + t + theta * dt
-            self._accept(r, dt, clamp_v, err, ok, switches)
+            self._accept(r, dt, done, clamp_v, err, ok, switches)
         else:
             event = ok != Step.FAILED and err <= tol       # a switch too far into the step
             if event:
                 self.counts[r, Count.REJECTED_EVENT] += 1
                 self.counts[r, Count.EVENT_STEPS] += 1
-                self.h[r] = events.retry(r, dt, self.h[r], theta, self.mode, n_free[r])
+                self.h[r] = events.retry(r, events.t0[None] + t + dt, dt, self.h[r], theta, self.mode,
+                                         n_free[r])
             else:
                 self._shrink(r, dt, err, worst, ok, failed)
             for i in range(N):
@@ -806,10 +807,10 @@ class BackwardEuler:
         return done
 
     @ti.func
-    def _accept(self, r, dt, clamp_v, err, ok, switches):
-        """Take the attempt's step: the velocities, the feed's release, the next step size (grown
-        by the error estimate but not right after a rejection; after a friction switch,
-        friction_events') and the counts."""
+    def _accept(self, r, dt, t_end, clamp_v, err, ok, switches):
+        """Take the attempt's step (ending at t_end in the window): the velocities, the feed's
+        release, the next step size (grown by the error estimate but not right after a
+        rejection; while a friction switch is located, friction_events') and the counts."""
         x, v, n_free = ti.static(self.state.x, self.state.v, self.state.n_free)
         tol, cap, events = self.tol * self.model.L, self.dt_cap, self.events
         for i in range(n_free[r]):
@@ -830,8 +831,8 @@ class BackwardEuler:
                 self.counts[r, Count.EVENTS] += 1
             if switches > 0 or events.pending[r] != NONE:
                 self.counts[r, Count.EVENT_STEPS] += 1
-            h = ti.min(cap, events.after(r, h))
             events.keep(r, self.mode, self.model.N)
+            h = ti.min(cap, events.after(r, events.t0[None] + t_end, h, switches, n_free[r]))
         self.h[r] = h
         self.counts[r, Count.ACCEPTED] += 1
         if ok == Step.CHATTER:
