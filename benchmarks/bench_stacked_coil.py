@@ -9,7 +9,9 @@ one ingredient at a time:
 - Q100: the feed 10x slower (Q = 100, the laying's quasi-static limit within ~1%); mu_self2:
   twice the friction between strings; mu1, mu1_seed1: the substrate's mu = 1 = mu_self (a loop
   on the pile and one on the substrate then lie on floors of the same friction): physics, not
-  numerics, so not in the error bar.
+  numerics, so not in the error bar; H1, H10: fed from H = 1 and 10 L_g instead of 3 (the
+  coiling study's rows from those heights, laid again with the settle fix); mu1_90, mu1_seed1_90:
+  mu1 and mu1_seed1 fed to 90 L_g (does the stack without a friction contrast stay steady?).
 Each set is one coiling study in OUT/<name>/ (a rerun skips the feeds it finds there). Writes
 benchmarks/results/stacked_coil.json and prints, per feed, what formed, R_C / L_g and the wall
 time, then R_C over the draws of the noise that formed a steady coil and its error bar
@@ -34,7 +36,9 @@ BASE = friction(THIN, 1.0)
 SETS = {"base": BASE, "bpl8": dict(BASE, beads_per_Lg=8), "step": dict(BASE, step=STEP / 2),
         **{f"seed{s}": dict(BASE, seed=s) for s in (1, 2, 3)}, "Q100": dict(BASE, Q=100.0),
         "mu_self2": friction(THIN, 2.0), "mu1": dict(BASE, mu=1.0),
-        "mu1_seed1": dict(BASE, mu=1.0, seed=1)}
+        "mu1_seed1": dict(BASE, mu=1.0, seed=1), "H1": dict(BASE, heights=(1.0,)),
+        "H10": dict(BASE, heights=(10.0,)), "mu1_90": dict(BASE, mu=1.0, fed=90.0),
+        "mu1_seed1_90": dict(BASE, mu=1.0, seed=1, fed=90.0)}
 H, FED = 3.0, 45.0
 KEEP = ("R_C_over_Lg", "R_C_err_over_Lg", "R_C_sd_over_Lg", "loops", "steady_loops",
         "fed_steady_over_Lg", "layers", "pattern", "R_over_Lg", "overlap_over_sigma", "steps", "wall_s")
@@ -65,8 +69,8 @@ def main():
     args = p.parse_args()
     out = Path(args.out)
     names = args.set or list(SETS)
-    rows = {name: coiling_study(out / name, heights=(H,), fed=FED, samples=SAMPLES,
-                                parallel={"jobs": 1}, **SETS[name])[0] for name in names}
+    rows = {name: coiling_study(out / name, **{"heights": (H,), "fed": FED, **SETS[name]},
+                                samples=SAMPLES, parallel={"jobs": 1})[0] for name in names}
     for name, r in rows.items():
         print(f"{name:6s} {r['pattern']:28s} loops {r['loops']:2d} steady {r['steady_loops']:2d} "
               f"from {r['fed_steady_over_Lg']:5.1f} L_g  R_C/L_g {r['R_C_over_Lg']:.4f} "
