@@ -4,7 +4,7 @@ tol 1e-5 .. 1e-8, and the new one (switches located within event_tol,
 integrators/friction_events.py) at a few (tol, event_tol). Each setting runs the diagram's
 batch in a fresh process (so its wall time includes Python's and Taichi's start and the kernels'
 compilation or cache load, as `taichirod study phase-diagram` would) and is compared cell by cell
-with the AB2 reference shipped in benchmarks/data/ (168 cells) and with the old control at
+with the AB2 reference shipped in benchmarks/data/ (240 cells) and with the old control at
 tol 1e-8 (all 1092 cells): cells whose state differs, and the largest |x_end| difference / L.
 
     python benchmarks/bench_phase_work_precision.py [--plot]   # --plot: redraw from the JSON
@@ -69,12 +69,27 @@ def keyed(cells: list) -> dict:
     return {(round(m, 4), round(e, 4)): (s, x) for m, e, s, x in cells}
 
 
+FIRST = (0.05, 0.025)
+"""The first cell, a complete slip from the first push, whose tip spreads with every control."""
+
+
 def compare(cells: list, ref: dict) -> dict:
-    """Cells of ref whose state differs, and the largest |x_end| difference / L over them."""
+    """Cells of ref whose state differs, and the largest |x_end| difference / L over them (and
+    over them but the first cell)."""
     got = keyed(cells)
     keys = [k for k in ref if k in got]
+    dx = {k: abs(got[k][1] - ref[k][1]) for k in keys}
     return {"cells": len(keys), "differ": sorted(k for k in keys if got[k][0] != ref[k][0]),
-            "max_dx_over_L": max(abs(got[k][1] - ref[k][1]) for k in keys)}
+            "max_dx_over_L": max(dx.values()),
+            "max_dx_over_L_but_first": max(v for k, v in dx.items() if k != FIRST)}
+
+
+def compared(records: list) -> list:
+    """The records with their comparisons against AB2 and the first (tol 1e-8) record."""
+    ab2, tight = ab2_reference(), keyed(records[0]["cells"])
+    for r in records:
+        r["vs_ab2"], r["vs_tol1e-8"] = compare(r["cells"], ab2), compare(r["cells"], tight)
+    return records
 
 
 def main():
@@ -83,23 +98,20 @@ def main():
     for tol, ev in [s for s in OLD + NEW if s != REFERENCE]:
         records.append(measure(tol, ev))
         print(f"tol {tol:g} event_tol {ev:g}: {records[-1]['wall_s']:.1f} s", flush=True)
-    ab2 = ab2_reference()
-    tight = keyed(records[0]["cells"])
-    for r in records:
-        r["vs_ab2"], r["vs_tol1e-8"] = compare(r["cells"], ab2), compare(r["cells"], tight)
+    compared(records)
     (RESULTS / "phase_work_precision.json").write_text(json.dumps(records))
     report(records)
     plot(records)
 
 
 def report(records):
-    print("control  tol    event_tol  wall [s]  compile  stepping  differ AB2 / 1e-8  max dx/L AB2, 1e-8  events")
+    print("control  tol    event_tol  wall [s]  compile  stepping  differ AB2 / 1e-8  max dx/L AB2, 1e-8 (but the first cell)  events")
     for r in records:
         kind = "new" if r["event_tol"] > 0 else "old"
         a, t = r["vs_ab2"], r["vs_tol1e-8"]
         print(f"{kind:7s} {r['tol']:6.0e} {r['event_tol']:9.0e} {r['wall_s']:9.1f} {r['compile_s']:8.1f} "
               f"{r['stepping_s']:9.1f}  {len(a['differ']):3d}/{a['cells']} {len(t['differ']):4d}/{t['cells']}"
-              f"   {a['max_dx_over_L']:.1e}, {t['max_dx_over_L']:.1e}   {r['stats']['events']}")
+              f"   {a['max_dx_over_L_but_first']:.1e}, {t['max_dx_over_L_but_first']:.1e}   {r['stats']['events']}")
 
 
 def plot(records):
@@ -112,21 +124,22 @@ def plot(records):
         sel = sorted((r for r in records if (r["event_tol"] == 0) == old), key=lambda r: r["wall_s"])
         kind = "old control (switches not located)" if old else "new control (switches located)"
         walls = [r["wall_s"] for r in sel]
-        a.plot(walls, [len(r["vs_ab2"]["differ"]) for r in sel], m, color=c, label=f"{kind}: against AB2 (168)")
+        a.plot(walls, [len(r["vs_ab2"]["differ"]) for r in sel], m, color=c, label=f"{kind}: against AB2 ({sel[0]['vs_ab2']['cells'] if sel else 0})")
         a.plot(walls, [len(r["vs_tol1e-8"]["differ"]) for r in sel], m, color=c, mfc="none",
                label=f"{kind}: against tol 1e-8 (1092)")
-        b.plot(walls, [r["vs_ab2"]["max_dx_over_L"] for r in sel], m, color=c, label=f"{kind}: against AB2")
-        b.plot(walls, [max(r["vs_tol1e-8"]["max_dx_over_L"], 1e-6) for r in sel], m, color=c, mfc="none",
+        b.plot(walls, [r["vs_ab2"]["max_dx_over_L_but_first"] for r in sel], m, color=c, label=f"{kind}: against AB2")
+        b.plot(walls, [max(r["vs_tol1e-8"]["max_dx_over_L_but_first"], 1e-6) for r in sel], m, color=c, mfc="none",
                label=f"{kind}: against tol 1e-8")
         for r, w in zip(sel, walls):
             name = f"{r['tol']:.0e}" + (f", {r['event_tol']:.0e}" if r["event_tol"] else "")
             a.annotate(name, (w, len(r["vs_tol1e-8"]["differ"])), fontsize=7, rotation=30)
-            b.annotate(name, (w, r["vs_ab2"]["max_dx_over_L"]), fontsize=7, rotation=30)
+            b.annotate(name, (w, r["vs_ab2"]["max_dx_over_L_but_first"]), fontsize=7, rotation=30)
     a.set(xscale="log", xlabel="wall time, one process, compilation included [s]",
           ylabel="cells whose state differs", title="(a) push phase diagram: states")
     b.axhline(2e-4, color="gray", ls=":", lw=1, label="2e-4 L")
     b.set(xscale="log", yscale="log", xlabel="wall time, one process, compilation included [s]",
-          ylabel="max |x_end difference| / L (1e-6: none)", title="(b) tip positions")
+          ylabel="max |x_end difference| / L (1e-6: none)",
+          title="(b) tip positions, but the first cell (0.05, 0.025)")
     a.legend(fontsize=6)
     b.legend(fontsize=6)
     fig.savefig(RESULTS / "phase_work_precision.png", dpi=110)
@@ -137,7 +150,7 @@ if __name__ == "__main__":
         print(json.dumps(one(float(sys.argv[2]), float(sys.argv[3]))))
     elif sys.argv[1:] == ["--plot"]:
         saved = json.loads((RESULTS / "phase_work_precision.json").read_text())
-        report(saved)
+        report(compared(saved))
         plot(saved)
     else:
         main()
