@@ -2,7 +2,9 @@
 
 Issue 23's target: ">= 100x faster than PyElastica at n = 30, at >= 10x lower shape error,
 both run in one benchmark". This script runs both codes in one process, each with its more
-accurate clamp, from its linear-theory ("buckled") start at eps_y = 0.10 to rest:
+accurate clamp, from its linear-theory ("buckled") start at eps_y = 0.10 to rest, PyElastica at
+n = 30 and taichirod at the same N = 30 and at N = 90 (TR_N: speed against error, the targets
+judged at each):
 
 * PyElastica: benchmarks/bench_pyelastica.py's set-up (bench_pyelastica.relax), n_elem = 30
   with the "half" clamp (element 0 centred on the clamp: 29.5 elements of L/29.5 in the free
@@ -12,7 +14,7 @@ accurate clamp, from its linear-theory ("buckled") start at eps_y = 0.10 to rest
 * taichirod: benchmarks/bench_work_precision.py's pinned run (it calls
   taichirod.studies.discretization.pinned, whose set-up is discretization.pinned_simulation),
   N = 30 beads with the "second_order" clamp (L = 28 b0: 28 bonds and 29 beads from the tip to
-  the clamp bead N-2, one bead above it), the implicit integrator at its default tol (1e-5),
+  the clamp bead N-2, one bead above it; at N = 90, L = 88 b0), the implicit integrator at its default tol (1e-5),
   the paper's k_st; 0.02 with the tip held, then 0.05 under mu = 1 (the strip relaxes in
   ~0.03; its errors are the same to 3 digits for tol 1e-3 .. 1e-6 and for AB2).
 
@@ -53,7 +55,8 @@ from taichirod.compare import compare_pinned  # noqa: E402
 from taichirod.studies.discretization import pinned_simulation  # noqa: E402
 from taichirod.theory import distance_to_curve, solve_pinned  # noqa: E402
 
-N = 30
+N = 30                       # PyElastica's n_elem
+TR_N = (30, 90)              # taichirod's beads: the same resolution, and one ~10x more accurate
 EPS = bp.EPS                 # 0.10, the paper's pinned case (0.10, 1.0); mu = 1 in taichirod
 PYEL_CLAMP = "half"          # PyElastica's more accurate clamp (bench_pyelastica.py)
 TR_CLAMP = "second_order"    # taichirod's more accurate clamp
@@ -89,11 +92,11 @@ def run_pyelastica(curve) -> dict:
     return {**rec, **shape_errors(strip, 1.0, curve)}
 
 
-def run_taichirod(curve) -> dict:
-    model, sim = pinned_simulation(N, TR_CLAMP)
+def run_taichirod(curve, n: int) -> dict:
+    model, sim = pinned_simulation(n, TR_CLAMP)
     snap = sim.run()
     x = snap.x[0]
-    rec = {"code": "taichirod", "clamp": TR_CLAMP, "N": N, "integrator": "implicit",
+    rec = {"code": "taichirod", "clamp": TR_CLAMP, "N": n, "integrator": "implicit",
            "tol": sim.integrator.tol if hasattr(sim.integrator, "tol") else None,
            "steps": sim.state.steps, "wall_s": sim.wall_s, "compile_s": sim.compile_s,
            "state": snap.states[0], "L": model.L, "b0": model.b0,
@@ -121,51 +124,63 @@ def main(argv=None) -> int:
     curve = np.column_stack(solve_pinned(EPS).shape(20001))
 
     print(f"numba warm-up {bp.warm_up():.1f} s (not timed)", flush=True)
-    pyel, tr = [], []
+    pyel, tr = [], {n: [] for n in TR_N}
     for i in range(args.repeats):         # interleaved, so both see the same machine load
         pyel.append(run_pyelastica(curve))
         print(f"  pyelastica run {i + 1}: {pyel[-1]['wall_s']:.3f} s, {pyel[-1]['steps']} steps",
               flush=True)
-        tr.append(run_taichirod(curve))
-        print(f"  taichirod  run {i + 1}: {tr[-1]['wall_s'] * 1e3:.2f} ms, {tr[-1]['steps']} steps "
-              f"(+ {tr[-1]['compile_s']:.1f} s kernel preparation, not timed)", flush=True)
-    sp, st = summary(pyel), summary(tr)
-    speed = sp["wall_s_median"] / st["wall_s_median"]
-    ratios = {m: sp[m] / st[m] for m in METRICS}
-    targets = {"speed_ratio": speed, "speed_met": speed >= SPEED_TARGET,
-               **{f"error_ratio_{m}": ratios[m] for m in METRICS},
-               **{f"error_met_{m}": ratios[m] >= ERROR_TARGET for m in METRICS}}
+        for n in TR_N:
+            tr[n].append(run_taichirod(curve, n))
+            print(f"  taichirod  run {i + 1}, N = {n}: {tr[n][-1]['wall_s'] * 1e3:.2f} ms, "
+                  f"{tr[n][-1]['steps']} steps (+ {tr[n][-1]['compile_s']:.1f} s kernel preparation, "
+                  f"not timed)", flush=True)
+    sp, st = summary(pyel), {n: summary(tr[n]) for n in TR_N}
+    targets = {}
+    for n in TR_N:
+        speed = sp["wall_s_median"] / st[n]["wall_s_median"]
+        ratios = {m: sp[m] / st[n][m] for m in METRICS}
+        targets[f"N{n}"] = {"speed_ratio": speed, "speed_met": speed >= SPEED_TARGET,
+                            **{f"error_ratio_{m}": ratios[m] for m in METRICS},
+                            **{f"error_met_{m}": ratios[m] >= ERROR_TARGET for m in METRICS}}
     import taichi
-    doc = {"problem": {"eps_y": EPS, "mu": 1.0, "n": N, "start": "buckled (linear theory)",
+    doc = {"problem": {"eps_y": EPS, "mu": 1.0, "n": N, "taichirod_N": list(TR_N),
+                       "start": "buckled (linear theory)",
                        "pyelastica_clamp": PYEL_CLAMP, "taichirod_clamp": TR_CLAMP,
                        "repeats": args.repeats,
                        "timed": "stepping only (JIT/kernel preparation and set-up excluded)"},
            "versions": {"pyelastica": metadata.version("pyelastica"), "taichi": taichi.__version__},
-           "pyelastica": {"summary": sp, "runs": pyel}, "taichirod": {"summary": st, "runs": tr},
+           "pyelastica": {"summary": sp, "runs": pyel},
+           "taichirod": {f"N{n}": {"summary": st[n], "runs": tr[n]} for n in TR_N},
            "targets": {"speed": SPEED_TARGET, "error": ERROR_TARGET, **targets}}
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(doc, indent=1, default=float) + "\n")
 
-    print(f"\npinned (eps_y, mu) = ({EPS:.2f}, 1.0) from the buckled start, n = {N}, "
+    print(f"\npinned (eps_y, mu) = ({EPS:.2f}, 1.0) from the buckled start, PyElastica n = {N}, "
           f"median of {args.repeats}; shape errors: nominal = vs solve_pinned({EPS}) / rest L, "
           f"real = compare_pinned (at the chain's real strain) / S")
     hdr = (f"{'code':10} {'clamp':12} {'n':>3} {'wall_s med':>10} {'shape nominal':>13} "
            f"{'shape real':>10} {'eps_real':>8} {'speed x':>8} {'err x nom':>9} {'err x real':>10}")
     print(hdr)
     print("-" * len(hdr))
-    for code, clamp, sm, x in (("pyelastica", PYEL_CLAMP, sp, (1.0, 1.0, 1.0)),
-                               ("taichirod", TR_CLAMP, st, (speed, *(ratios[m] for m in METRICS)))):
-        print(f"{code:10} {clamp:12} {N:3d} {sm['wall_s_median']:10.4g} "
+    rows = [("pyelastica", PYEL_CLAMP, N, sp, (1.0, 1.0, 1.0))]
+    rows += [("taichirod", TR_CLAMP, n, st[n], (targets[f"N{n}"]["speed_ratio"],
+                                              *(targets[f"N{n}"][f"error_ratio_{m}"] for m in METRICS)))
+             for n in TR_N]
+    for code, clamp, n, sm, x in rows:
+        print(f"{code:10} {clamp:12} {n:3d} {sm['wall_s_median']:10.4g} "
               f"{sm['shape_error_nominal']:13.2e} {sm['shape_error_real_strain']:10.2e} "
               f"{sm['eps_real']:8.4f} {x[0]:8.0f} {x[1]:9.2f} {x[2]:10.2f}")
 
     def yes(b):
         return "met" if b else "NOT met"
 
-    print(f"targets: >= {SPEED_TARGET:g}x faster: {yes(targets['speed_met'])} ({speed:.0f}x); "
-          f">= {ERROR_TARGET:g}x lower shape error: nominal {yes(targets['error_met_shape_error_nominal'])} "
-          f"({ratios['shape_error_nominal']:.2f}x), real strain "
-          f"{yes(targets['error_met_shape_error_real_strain'])} ({ratios['shape_error_real_strain']:.2f}x)")
+    for n in TR_N:
+        t = targets[f"N{n}"]
+        print(f"taichirod N = {n}: >= {SPEED_TARGET:g}x faster: {yes(t['speed_met'])} "
+              f"({t['speed_ratio']:.0f}x); >= {ERROR_TARGET:g}x lower shape error: nominal "
+              f"{yes(t['error_met_shape_error_nominal'])} ({t['error_ratio_shape_error_nominal']:.2f}x), "
+              f"real strain {yes(t['error_met_shape_error_real_strain'])} "
+              f"({t['error_ratio_shape_error_real_strain']:.2f}x)")
     print("(ratios: PyElastica / taichirod; > 1 means taichirod is faster / more accurate)")
     print(f"wrote {args.out}")
     return 0
