@@ -3,9 +3,9 @@ H = 3 L_g (the study's string at 6 beads per L_g, capsules of d = diameter L_g),
 window (an observer) with the step control's counts (integrator_stats) at its end. Writes
 benchmarks/results/coil_feed_profile.json (the summary and one row per window: wall [s],
 accepted and rejected steps, Newton iterations, factorisations, Woodbury terms of the last
-Jacobian, beads at rest, free beads) and prints the summary (README "Coiling physics", Speed).
+Jacobian, beads at rest (the prefix n_rest, and all asleep), free beads) and prints the summary (README "Coiling physics", Speed).
 
-    python benchmarks/bench_coil_feed_profile.py [--fed 45] [--diameter 0.02] [--mu-self 1]
+    python benchmarks/bench_coil_feed_profile.py [--fed 45] [--diameter 0.02] [--mu-self 1] [--out JSON]
 """
 from __future__ import annotations
 
@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 
 from taichirod.integrators.implicit import Count
+from taichirod.integrators.settle import SETTLE_STEPS
 from taichirod.observers.base import Observer
 from taichirod.observers.coiling import CoilingObserver
 from taichirod.protocols import make_feed
@@ -37,6 +38,8 @@ class WindowProfile(Observer):
         self.windows.append({"wall_s": now - self.last, **{k.lower(): int(counts[Count[k]]) for k in COUNTS},
                              "woodbury_terms": int(it.contact.m.to_numpy()[0]),
                              "n_rest": int(self.sim.state.n_rest.to_numpy()[0]),
+                             "n_asleep": int((it.settling.still.to_numpy()[0, :int(snap.n_free[0])]
+                                              >= SETTLE_STEPS).sum()),
                              "n_free": int(snap.n_free[0])})
         self.last = now
 
@@ -66,9 +69,10 @@ def main():
     p.add_argument("--fed", type=float, default=45.0, help="fed length / L_g")
     p.add_argument("--diameter", type=float, default=0.02, help="contact diameter / L_g")
     p.add_argument("--mu-self", type=float, default=1.0, help="friction between string and string")
+    p.add_argument("--out", type=Path, default=OUT, help="the JSON written")
     args = p.parse_args()
     result = profile(args.fed, args.diameter, args.mu_self)
-    OUT.write_text(json.dumps(result, indent=1, default=float))
+    args.out.write_text(json.dumps(result, indent=1, default=float))
     s = result["summary"]
     print(f"{s['fed_over_Lg']:g} L_g, d = {s['diameter_over_Lg']:g} L_g, mu_self = {s['mu_self']:g}: "
           f"{s['stepping_s']:.0f} s stepping (+ {s['compile_s']:.0f} s kernels' preparation), "
