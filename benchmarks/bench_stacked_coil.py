@@ -11,7 +11,8 @@ one ingredient at a time:
   on the pile and one on the substrate then lie on floors of the same friction): physics, not
   numerics, so not in the error bar; H1, H10: fed from H = 1 and 10 L_g instead of 3 (the
   coiling study's rows from those heights, laid again with the settle fix); mu1_90: mu1 fed to
-  90 L_g (does the stack without a friction contrast stay steady?).
+  90 L_g (does the stack without a friction contrast stay steady? hours: stopped at 60 L_g here,
+  its loops in results/reanalysed_feeds.txt).
 Each set is one coiling study in OUT/<name>/ (a rerun skips the feeds it finds there). Writes
 benchmarks/results/stacked_coil.json and prints, per feed, what formed, R_C / L_g and the wall
 time, then R_C over the draws of the noise that formed a steady coil and its error bar

@@ -41,8 +41,8 @@ def coil(turns, radius, b0, drift=0.0):
 def test_a_flat_coil_has_its_loops_and_radius(turns):
     # n ~ turns 2 pi R / b0 contact points b0 apart on a circle of radius R: the winding
     # around their centre is (n - 1) b0 / (2 pi R), the newest loop's radius is R, and the
-    # contact length is n b0.
-    model = paper_model(N=10, dim=3)
+    # contact length is n b0. (Loops laid on each other pass through: no self-contact.)
+    model = paper_model(N=10, dim=3, self_contact=False)
     R = 3.0
     x, touching = coil(turns, R, model.b0)
     row, = coiling.coiling_rows(snapshot(x, touching), model)
@@ -55,7 +55,7 @@ def test_a_flat_coil_has_its_loops_and_radius(turns):
 def test_a_drifting_coil_measures_its_newest_loop():
     # The centre moves by 2 R / 3 per loop: the radius of the newest loop is still R, while
     # the centroid of all contacts lies off the newest loop's centre.
-    model = paper_model(N=10, dim=3)
+    model = paper_model(N=10, dim=3, self_contact=False)
     x, touching = coil(4.0, 3.0, model.b0, drift=2.0)
     row, = coiling.coiling_rows(snapshot(x, touching), model)
     assert row["coil_radius"] == pytest.approx(3.0, rel=0.05)
@@ -95,7 +95,7 @@ def test_planar_loops_count_the_tangent_turning():
 def test_observables_csv_takes_the_coiling_columns(tmp_path):
     model = paper_model(N=10, dim=3)
     x, touching = coil(1.5, 3.0, model.b0)
-    model = paper_model(N=len(x), dim=3)
+    model = paper_model(N=len(x), dim=3, self_contact=False)      # (loops laid through each other)
     obs = ObservablesCSV(tmp_path / "observables.csv", extra=[(coiling.COLUMNS, coiling.coiling_rows)])
     obs.begin(SimpleNamespace(model=model))
     obs.sample(snapshot(x, touching))
@@ -240,6 +240,31 @@ def test_a_spiral_and_a_line_are_no_steady_coil():
     assert not spiral["steady"] and np.isnan(spiral["R_C"]) and spiral["pattern"] == "flat inward spiral"
     x, end = laid(0.5, 3.0, model.b0, line=40)
     assert coiling.steady_loops(loop_rows(x, end - 1), 0.125, 0.25)["pattern"] == "line"
+
+
+@pytest.mark.parametrize("self_contact", [True, False])
+def test_the_newest_loop_of_a_stack_is_measured_on_the_pile(self_contact):
+    # A stack: 3 turns of 36 beads (capsules of d = 0.25), each one d above the last and
+    # shrinking by s = d / 4 a turn (radius R - s phi / 2 pi), so that only the first turn
+    # touches the substrate and each bead rests on the one a turn below (sqrt(1 + 1/16) d <
+    # 1.05 d away); the first 40 beads are on the substrate. With self-contact the beads resting
+    # on the string are contact points too: they wind ~3 times and the newest loop is the last
+    # turn (beads 72-107), of mean radius R - 2.5 s. Without self-contact nothing rests on the
+    # string: the substrate's beads alone, ~40/36 windings, the newest loop beads 4-39, of mean
+    # radius R - 0.6 s. Each within s / 5.
+    d = 0.25
+    model = paper_model(N=10, dim=3, contact="segments", diameter=d, self_contact=self_contact)
+    R, s = 36 * model.b0 / (2 * np.pi), d / 4
+    x, end = laid(3, R, model.b0, rise=d, shrink=s)
+    on_substrate = np.arange(len(x)) < 40
+    row, = coiling.coiling_rows(snapshot(x, on_substrate), model)
+    if self_contact:
+        assert row["coil_radius"] == pytest.approx(R - 2.5 * s, abs=s / 5)
+        assert row["n_loops"] == pytest.approx(3.0, abs=0.1)
+    else:
+        assert row["coil_radius"] == pytest.approx(R - 0.6 * s, abs=s / 5)
+        assert row["n_loops"] == pytest.approx(40 / 36, abs=0.1)
+    assert row["contact_length"] == 40 * model.b0                       # the substrate's
 
 
 @pytest.mark.parametrize("contact, d", [("beads", 0.5), ("segments", 0.25)])

@@ -116,13 +116,20 @@ def overlap(x: np.ndarray, model) -> float:
 
 
 def coiling_rows(snap: Snapshot, model) -> list[dict]:
-    """The coiling observables (COLUMNS) of every rod of a snapshot."""
+    """The coiling observables (COLUMNS) of every rod of a snapshot. In 3D the loops and the
+    radius are those of the contact points: the beads on the substrate and, with self-contact,
+    those resting on the string laid before them (a loop on a stack touches no substrate)."""
     out = []
     for r in range(snap.n_rods):
         touching = snap.contact[r]
         x = snap.x[r]
         if model.dim == 3:
-            p = x[touching][:, [0, 2]]
+            points = touching
+            if model.terms.self_contact:
+                n_free = len(x) if snap.n_free is None else int(snap.n_free[r])
+                points = np.zeros_like(touching)
+                points[:n_free] = resting(x, touching, model, n_free)
+            p = x[points][:, [0, 2]]
             loops, radius = winding(p), coil_radius(p)
         else:                                 # the prescribed beads are straight and vertical
             loops, radius = tangent_turns(x), float("nan")
@@ -165,8 +172,15 @@ CENTRE_TOL = 0.1
 
 def laid_end(x: np.ndarray, touching: np.ndarray, model, n_free: int) -> int:
     """The touchdown bead of one rod (x [N, D], touching [N] on the substrate): the newest free
-    bead that rests on the substrate or on the string laid before it (within 1.05 d of a bead,
-    or for segments a bond, at least a chain gap older); -1 if none."""
+    bead that rests on the substrate or on the string laid before it; -1 if none."""
+    hits = np.nonzero(resting(x, touching, model, n_free))[0]
+    return int(hits.max()) if len(hits) else -1
+
+
+def resting(x: np.ndarray, touching: np.ndarray, model, n_free: int) -> np.ndarray:
+    """[n_free] True on the free beads of one rod that rest on the substrate (touching) or on
+    the string laid before them (within 1.05 d of a bead, or for segments a bond, at least a
+    chain gap older)."""
     d = 2.0 * model.sigma
     free = np.arange(n_free)
     resting = touching[:n_free].copy()
@@ -181,8 +195,7 @@ def laid_end(x: np.ndarray, touching: np.ndarray, model, n_free: int) -> int:
     else:
         for i, js in enumerate(_tree(x[:n_free]).query_ball_point(x[:n_free], 1.05 * d)):
             resting[i] |= any(j <= i - model.chain_gap for j in js)
-    hits = np.nonzero(resting)[0]
-    return int(hits.max()) if len(hits) else -1
+    return resting
 
 
 def loops_of(x: np.ndarray, end: int) -> list[tuple[int, int, float]]:
