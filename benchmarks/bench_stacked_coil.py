@@ -7,7 +7,8 @@ one ingredient at a time:
 - seed1, seed2, seed3: other draws of the feeder's noise (the pattern a feed lays is one
   realisation: an ensemble says how often a stacked steady coil forms, and its spread);
 - Q100: the feed 10x slower (Q = 100, the laying's quasi-static limit within ~1%); mu_self2:
-  twice the friction between strings; mu1, mu1_seed1: the substrate's mu = 1 = mu_self (a loop
+  twice the friction between strings; mu1, mu1_seed1, mu1_seed2 (mu1_step at half the step):
+  the substrate's mu = 1 = mu_self (a loop
   on the pile and one on the substrate then lie on floors of the same friction): physics, not
   numerics, so not in the error bar; H1, H10: fed from H = 1 and 10 L_g instead of 3 (the
   coiling study's rows from those heights, laid again with the settle fix); mu1_90: mu1 fed to
@@ -38,7 +39,8 @@ SETS = {"base": BASE, "bpl8": dict(BASE, beads_per_Lg=8), "step": dict(BASE, ste
         **{f"seed{s}": dict(BASE, seed=s) for s in (1, 2, 3)}, "Q100": dict(BASE, Q=100.0),
         "mu_self2": friction(THIN, 2.0), "mu1": dict(BASE, mu=1.0),
         "mu1_seed1": dict(BASE, mu=1.0, seed=1), "H1": dict(BASE, heights=(1.0,)),
-        "H10": dict(BASE, heights=(10.0,)), "mu1_90": dict(BASE, mu=1.0, fed=90.0)}
+        "H10": dict(BASE, heights=(10.0,)), "mu1_90": dict(BASE, mu=1.0, fed=90.0),
+        "mu1_seed2": dict(BASE, mu=1.0, seed=2), "mu1_step": dict(BASE, mu=1.0, step=STEP / 2)}
 H, FED = 3.0, 45.0
 KEEP = ("R_C_over_Lg", "R_C_err_over_Lg", "R_C_sd_over_Lg", "loops", "steady_loops",
         "fed_steady_over_Lg", "layers", "pattern", "R_over_Lg", "overlap_over_sigma", "steps", "wall_s")
