@@ -101,7 +101,8 @@ def test_ctrl_c_answers_within_seconds_on_a_million_beads(tmp_path):
     # A kernel launch is bounded by work (implicit.LAUNCH_WORK: about one sweep over the beads at
     # N = 1e6), not by steps: once one launch held a whole step attempt, 1.5-5 s at N = 1e6, and
     # Ctrl-C took 14 s. The run says it is stopping once the launch in flight ends, then writes
-    # its checkpoint (~568 MB here, the kept band implicit.J included) and exits 130.
+    # its checkpoint (~584 MB here, the kept band implicit.J and the friction events' bracket
+    # included) and exits 130.
     out = tmp_path / "long"
     proc = start("run", "scenes/pinned.toml", "--set", "rod.N=1000000", "--set", "output.vtk=false",
                  "--out", str(out), "--quiet")
@@ -113,6 +114,6 @@ def test_ctrl_c_answers_within_seconds_on_a_million_beads(tmp_path):
     answered = time.monotonic() - sent
     _, rest = proc.communicate(timeout=300)
     assert proc.returncode == 130, first + rest
-    assert first.startswith("taichirod: stopping at t = ") and "checkpoint.npz (~568 MB)" in first, first
+    assert first.startswith("taichirod: stopping at t = ") and "checkpoint.npz (~584 MB)" in first, first
     assert answered < ANSWER_S, answered
     assert (out / "checkpoint.npz").stat().st_size > 300e6
