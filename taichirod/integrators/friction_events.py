@@ -17,9 +17,10 @@ the switch near its start. Where the lower end has moved twice running, the uppe
 halved (the Illinois rule), so that a g far from linear over the bracket (the estimate 4x short
 of the instant, measured) does not leave the upper end standing and the approach creeping.
 Where g does not bracket the switch (the attempt's g in the old mode has not crossed: the switch
-came from the friction set's own rules), the retry halves the step, and once the upper end's g
-no longer brackets it (that sample came from another start: a long step can switch a bead that
-shorter ones do not) the step resumes its size before the event, as it does after the switch.
+came from the friction set's own rules), the retry halves the step; where the upper end's g
+brackets it for no bead, the next attempt goes to tol / 2 before that end, and once there with
+nothing switched (that sample came from another start: a long step can switch a bead that shorter
+ones do not) the step resumes its size before the event, as it does after the switch.
 The step size does not shrink to a tolerance that must hold everywhere.
 """
 import taichi as ti
@@ -120,28 +121,27 @@ class FrictionEvents:
     @ti.func
     def after(self, r, t, h, switches, n) -> ti.f64:
         """A step was accepted, ending at t, holding ``switches`` switches: the next step size,
-        from h, the error control's (while an event is bracketed: toward it, at most the size
-        before it; once it is held, or nothing switched up to within tol / 2 of the upper end,
-        or g there no longer brackets the switch (that sample came from another start, and a
-        long step may switch a bead that shorter ones do not), at least that size). Call after
-        keep."""
+        from h, the error control's. While the event is bracketed: toward it, at most the size
+        before it (where no bead's g at the upper end brackets the switch, up to that end); once
+        it is held, or nothing switched up to within tol / 2 of the upper end (its sample came
+        from another start, and a long step may switch a bead that shorter ones do not): at
+        least that size. Call after keep."""
         if self.pending[r] != NONE:
             span = self.t_hi[r] - t
-            theta = 2.0
-            if switches == 0 and span > 0.5 * self.tol:   # an approach: the lower end moved up
-                theta = 1.0
+            if switches > 0 or span <= 0.5 * self.tol:    # held, or the upper end reached
+                h = ti.max(h, self.h_resume[r])
+                self.pending[r] = NONE
+            else:                                          # an approach: the lower end moved up
                 self.lower_moves[r] += 1
                 if self.lower_moves[r] >= 2:
                     self.illinois[r] *= 0.5
+                theta = 1.0
                 for i in range(n):
                     if self.switched_hi[r, i]:
                         th = self.fraction(r, i, self.illinois[r] * self.g_hi[r, i])
-                        theta = ti.min(theta, th if th >= 0.0 else 2.0)
-            if theta <= 1.0:
+                        if th >= 0.0:
+                            theta = ti.min(theta, th)
                 h = ti.min(self.h_resume[r], self.toward(theta * span, span))
-            else:                                          # held, passed, or no longer bracketed
-                h = ti.max(h, self.h_resume[r])
-                self.pending[r] = NONE
         return h
 
     @ti.func

@@ -182,20 +182,25 @@ def resting(x: np.ndarray, touching: np.ndarray, model, n_free: int) -> np.ndarr
     the string laid before them (within 1.05 d of a bead, or for segments a bond, at least a
     chain gap older)."""
     d = 2.0 * model.sigma
-    free = np.arange(n_free)
-    resting = touching[:n_free].copy()
+    out = touching[:n_free].copy()
     if model.segments:
         mid, bond = 0.5 * (x[1:n_free] + x[:n_free - 1]), np.linalg.norm(np.diff(x[:n_free], axis=0), axis=1)
         if len(mid):
-            near = _tree(mid).query_ball_point(x[:n_free], 1.05 * d + 0.5 * bond.max())
-            for i in free:
-                j = np.array([j for j in near[i] if j + 1 <= i - model.segment_gap], dtype=int)
-                if len(j):
-                    resting[i] |= segment_distance(x[[i] * len(j)], x[[i] * len(j)], x[j], x[j + 1]).min() < 1.05 * d
+            i, j = _near(_tree(mid), x[:n_free], 1.05 * d + 0.5 * bond.max())
+            keep = j + 1 <= i - model.segment_gap
+            i, j = i[keep], j[keep]
+            out[i[segment_distance(x[i], x[i], x[j], x[j + 1]) < 1.05 * d]] = True
     else:
-        for i, js in enumerate(_tree(x[:n_free]).query_ball_point(x[:n_free], 1.05 * d)):
-            resting[i] |= any(j <= i - model.chain_gap for j in js)
-    return resting
+        i, j = _near(_tree(x[:n_free]), x[:n_free], 1.05 * d)
+        out[i[j <= i - model.chain_gap]] = True
+    return out
+
+
+def _near(tree, points: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """(i, j): every point i and tree entry j within radius of it, as two index arrays."""
+    near = tree.query_ball_point(points, radius)
+    return (np.repeat(np.arange(len(points)), [len(js) for js in near]),
+            np.fromiter((j for js in near for j in js), dtype=int))
 
 
 def loops_of(x: np.ndarray, end: int) -> list[tuple[int, int, float]]:
