@@ -5,6 +5,7 @@ Stable for dt * lambda_max < 1 (the real-axis limit of AB2), lambda_max = Model.
 import taichi as ti
 
 from ..forces import Probe, build_forces
+from . import threads
 
 
 PAPER_DT = 1e-7
@@ -38,20 +39,22 @@ class AdamsBashforth2:
     def _advance(self, n: ti.i32, dt: ti.f64, clamp_v: ti.f64, euler_first: ti.i32):
         x, v, f, n_free = ti.static(self.state.x, self.state.v, self.state.f, self.state.n_free)
         N, gamma = ti.static(self.model.N, self.model.gamma)
-        for r in range(x.shape[0]):
-            for s in range(n):
-                self._force(r)
-                for i in range(N):
-                    if i < n_free[r]:
-                        vi = f[r, i] / gamma
-                        if euler_first != 0 and s == 0:
-                            x[r, i] += dt * vi
-                        else:
-                            x[r, i] += dt * (1.5 * vi - 0.5 * v[r, i])
-                        v[r, i] = vi
-                    else:                          # prescribed: the clamp (or the feeder)
-                        x[r, i][1] += dt * clamp_v
-                self.state.release(r, clamp_v)
+        for k in range(ti.static(threads.iterations(x.shape[0]))):
+            if threads.holds(k):
+                r = k // threads.SPREAD
+                for s in range(n):
+                    self._force(r)
+                    for i in range(N):
+                        if i < n_free[r]:
+                            vi = f[r, i] / gamma
+                            if euler_first != 0 and s == 0:
+                                x[r, i] += dt * vi
+                            else:
+                                x[r, i] += dt * (1.5 * vi - 0.5 * v[r, i])
+                            v[r, i] = vi
+                        else:                          # prescribed: the clamp (or the feeder)
+                            x[r, i][1] += dt * clamp_v
+                    self.state.release(r, clamp_v)
 
     def publish_forces(self) -> None:
         """Fill state.f, f_s and friction for the observers: the explicit rule at the current state."""

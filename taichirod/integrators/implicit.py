@@ -35,6 +35,7 @@ from ..errors import SimulationError
 from ..forces import build_terms, compose
 from ..forces.substrate import coulomb, lj_normal, lj_stiffness, tangential
 from ..friction import FREE, SLIP, STICK, THRESHOLD
+from . import threads
 from .contact_jacobian import ContactJacobian
 from .friction_events import NONE, FrictionEvents
 
@@ -701,8 +702,10 @@ class BackwardEuler:
 
     @ti.kernel
     def _publish_all(self):
-        for r in range(self.state.x.shape[0]):
-            self._publish(r)
+        for k in range(ti.static(threads.iterations(self.state.x.shape[0]))):
+            if threads.holds(k):
+                r = k // threads.SPREAD
+                self._publish(r)
 
     def publish_forces(self) -> None:
         """Overwrite state.f, f_s and friction with the forces of the active set."""
@@ -870,27 +873,29 @@ class BackwardEuler:
         of rods not through the window."""
         budget = ti.static(max(1, LAUNCH_WORK // (self.model.N * self.model.R)))
         unfinished = 0
-        for r in range(self.state.x.shape[0]):
-            t = self.elapsed[r]
-            work = 0
-            while work < budget and (self.stage[r] != IDLE or t < duration * (1.0 - 1e-12)):
-                work += 1                                  # about a sweep over the beads each
-                stage, dt = self.stage[r], self.trial[r]
-                if stage == IDLE:
-                    self._begin_attempt(r, ti.min(self.h[r], duration - t), clamp_v)
-                elif stage == SOLVING or stage == CHATTERING:
-                    solved = self._newton_iteration(r, dt)
-                    if solved >= 0:
-                        self.solved[r] = solved
-                        self.stage[r] = SOLVED if stage == SOLVING else CHATTERED
-                elif stage == SOLVED or stage == CHATTERED:
-                    self._after_solve(r, dt, self.solved[r])
-                else:                                      # ENDING
-                    t = self._end_attempt(r, dt, t, duration, clamp_v, self.verdict[r], self.failure[r])
-                    self.stage[r] = IDLE
-            self.elapsed[r] = t
-            if self.stage[r] != IDLE or t < duration * (1.0 - 1e-12):
-                unfinished += 1
+        for k in range(ti.static(threads.iterations(self.state.x.shape[0]))):
+            if threads.holds(k):
+                r = k // threads.SPREAD
+                t = self.elapsed[r]
+                work = 0
+                while work < budget and (self.stage[r] != IDLE or t < duration * (1.0 - 1e-12)):
+                    work += 1                                  # about a sweep over the beads each
+                    stage, dt = self.stage[r], self.trial[r]
+                    if stage == IDLE:
+                        self._begin_attempt(r, ti.min(self.h[r], duration - t), clamp_v)
+                    elif stage == SOLVING or stage == CHATTERING:
+                        solved = self._newton_iteration(r, dt)
+                        if solved >= 0:
+                            self.solved[r] = solved
+                            self.stage[r] = SOLVED if stage == SOLVING else CHATTERED
+                    elif stage == SOLVED or stage == CHATTERED:
+                        self._after_solve(r, dt, self.solved[r])
+                    else:                                      # ENDING
+                        t = self._end_attempt(r, dt, t, duration, clamp_v, self.verdict[r], self.failure[r])
+                        self.stage[r] = IDLE
+                self.elapsed[r] = t
+                if self.stage[r] != IDLE or t < duration * (1.0 - 1e-12):
+                    unfinished += 1
         return unfinished
 
     @ti.kernel

@@ -33,6 +33,7 @@ import taichi as ti
 from ..forces import build_terms, compose
 from ..forces.substrate import lj_normal
 from ..friction import FREE, SLIP, STICK
+from . import threads
 from .implicit import BackwardEuler, Count, Step
 from .pair_friction import PairFriction
 from .settle import CREEP, Settling
@@ -533,24 +534,26 @@ class IncrementalMinimisation(BackwardEuler):
     @ti.kernel
     def _advance(self, duration: ti.f64, clamp_v: ti.f64, attempts: ti.i32) -> ti.i32:
         unfinished = 0
-        for r in range(self.state.x.shape[0]):
-            t = self.elapsed[r]
-            tried = 0
-            while t < duration * (1.0 - 1e-12) and tried < attempts:
-                tried += 1
-                dt = ti.min(self.h[r], duration - t)
-                if ti.static(self.settle):
-                    self.settling.before(r)
-                if ti.static(self.has_pair_friction):
-                    self.pairs.lag(r, dt)                   # at x_n, before the first guess
-                self._predict(r, dt, clamp_v)
-                self._lag(r)
-                if self._solve_step(r, dt) != Step.FAILED:
-                    t += dt
-                    self._accept(r, dt, clamp_v)
-                elif self._reject(r, dt):
-                    t = duration
-            self.elapsed[r] = t
-            if t < duration * (1.0 - 1e-12):
-                unfinished += 1
+        for k in range(ti.static(threads.iterations(self.state.x.shape[0]))):
+            if threads.holds(k):
+                r = k // threads.SPREAD
+                t = self.elapsed[r]
+                tried = 0
+                while t < duration * (1.0 - 1e-12) and tried < attempts:
+                    tried += 1
+                    dt = ti.min(self.h[r], duration - t)
+                    if ti.static(self.settle):
+                        self.settling.before(r)
+                    if ti.static(self.has_pair_friction):
+                        self.pairs.lag(r, dt)                   # at x_n, before the first guess
+                    self._predict(r, dt, clamp_v)
+                    self._lag(r)
+                    if self._solve_step(r, dt) != Step.FAILED:
+                        t += dt
+                        self._accept(r, dt, clamp_v)
+                    elif self._reject(r, dt):
+                        t = duration
+                self.elapsed[r] = t
+                if t < duration * (1.0 - 1e-12):
+                    unfinished += 1
         return unfinished
