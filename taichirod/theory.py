@@ -22,13 +22,21 @@ from dataclasses import dataclass
 from functools import cached_property, lru_cache
 
 import numpy as np
-from scipy.integrate import solve_ivp
-from scipy.optimize import brentq, fsolve
 from scipy.special import ellipe, ellipeinc, ellipk, ellipkinc
 
 # ---------------------------------------------------------------- linear theory
+def _tan_root() -> float:
+    """The root of tan(q) = q in (pi, 3 pi / 2), where tan(q) - q increases: bisection to
+    machine precision."""
+    lo, hi = np.pi, 1.5 * np.pi
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if np.tan(mid) > mid else (mid, hi)
+    return 0.5 * (lo + hi)
+
+
 #: root of tan(q) = q in (pi, 3 pi/2): q = sqrt(f_y) of the linear theory (~4.4934)
-LINEAR_SQRT_FY = brentq(lambda q: np.tan(q) - q, np.pi + 1e-9, 1.5 * np.pi - 1e-9, xtol=1e-15)
+LINEAR_SQRT_FY = _tan_root()
 #: semicircle estimate of the areal-contact strain, 1 - 2/pi (main text)
 EPS_MAX_SEMICIRCLE = 1.0 - 2.0 / np.pi
 
@@ -61,6 +69,7 @@ def _rhs(tau, u, fx, fy):
 
 def _shoot(kappa0, fx, fy, dense=False):
     """Integrate the shape equation from the clamp (tau=0) to the tip (tau=1)."""
+    from scipy.integrate import solve_ivp             # here: the closed forms need only special
     return solve_ivp(_rhs, (0.0, 1.0), [0.0, kappa0, 0.0, 0.0, 0.0], args=(fx, fy),
                      method="DOP853", rtol=_RTOL, atol=_ATOL, dense_output=dense)
 
@@ -78,6 +87,7 @@ def _linear_guess(eps):
 
 def _newton(eps, guess):
     """Solve (theta'(0), f_x, f_y) at strain eps from guess; None if it fails."""
+    from scipy.optimize import fsolve
     with warnings.catch_warnings():  # a failed try falls back to continuation
         warnings.simplefilter("ignore", RuntimeWarning)
         p = fsolve(_residual, guess, args=(eps,), xtol=1e-13)
@@ -261,6 +271,7 @@ def eps_slip(mu: float) -> float:
     top = solve_pinned(0.999 * e_max).mu_c
     if mu >= top:
         return float("nan")
+    from scipy.optimize import brentq
     return float(brentq(lambda e: solve_pinned(e).mu_c - mu, 1e-6, 0.999 * e_max, xtol=1e-12))
 
 
@@ -276,6 +287,7 @@ def sliding_x_end(mu: float, eps_values) -> np.ndarray:
     res[(flat >= 0.0) & ~(flat > e_star)] = 0.0          # pinned (everything if e_star is NaN)
     if np.isnan(e_star):
         return out
+    from scipy.optimize import fsolve
     pin = solve_pinned(e_star)
     p = np.array([pin.kappa0, pin.fy])
     e_prev = e_star
