@@ -1,5 +1,5 @@
 """The default of --jobs (executor.default_jobs): where a sweep on worker processes starts to beat
-one process (which Taichi already spreads over the cores, rod by rod). `taichirod run` of the
+one process (which spreads the rods over the cores, integrators/threads.py). `taichirod run` of the
 pinned scene's sweep over R values of mu (0.05 .. 1) for R = 2 .. 32, pushed to eps_y = 0.3 at
 tol 1e-8 (the rods below mu_c slip and take most of the steps) and, --short, to the scene's
 0.1 at its tol 1e-5, with --jobs 1 and --jobs 2, the whole command timed (start-up,

@@ -50,13 +50,14 @@ def cores() -> int:
         return os.cpu_count() or 1
 
 
-SMALL_BATCH = 64
+SMALL_BATCH = 32
 """A sweep of at most this many rods runs in one process by default (default_jobs): one process
-already spreads a batch's rods over the cores (Taichi's outer loop), and worker processes add a
-start-up and a compilation each. Measured (benchmarks/bench_jobs.py, results/jobs*.json, on the
-shared 2-core machine): --jobs 2 took 0.46-0.76x the time of one process on the pinned sweep
-of 2 to 32 rods, and 0.50-0.97x on a longer push to eps_y = 0.3 at tol 1e-8 up to 32 rods
-(once 1.46x at 8, which a second pass did not repeat: 0.63x), 1.03x at 64."""
+spreads a batch's rods over the cores (integrators/threads.py), and worker processes add a
+start-up and a compilation each. Measured (benchmarks/bench_jobs.py, results/jobs.json, a push
+of the pinned scene to eps_y = 0.3 at tol 1e-8, one run each on the shared 2-core machine): one
+process against --jobs 2, 13.3 s against 16.1 s at 8 rods, 21.7 s against 22.9 s at 32, and
+33.8 s against 27.7 s at 64 (the threads of one process wait at each launch for its slowest
+rod, two processes do not wait for each other)."""
 
 
 def default_jobs(rods: int | None = None) -> int:

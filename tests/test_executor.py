@@ -141,10 +141,11 @@ def test_an_interrupted_sweep_resumes_its_unfinished_slices(tmp_path, slow_singl
 
 
 def test_a_small_sweep_runs_in_one_process_by_default():
-    # bench_jobs.py: on this machine --jobs 2 took 0.46-0.97x the time of one process for sweeps of
-    # 2 to 32 rods (one process spreads its rods over the cores itself), 1.03x at 64; the issue's
-    # 6-rod sweep took 17 s with the old default, --jobs 2, and 7 s with --jobs 1
-    assert default_jobs(6) == default_jobs(SMALL_BATCH) == 1 and SMALL_BATCH == 64
+    # bench_jobs.py: on this machine one process (its rods spread over the cores) beat --jobs 2 on
+    # sweeps of 8 and 32 rods (13.3 s against 16.1 s, 21.7 s against 22.9 s), not at 64 (33.8 s
+    # against 27.7 s); the 6-rod sweep took 17 s with the old default, --jobs 2, and 7 s
+    # with --jobs 1
+    assert default_jobs(6) == default_jobs(SMALL_BATCH) == 1 and SMALL_BATCH == 32
     assert default_jobs(SMALL_BATCH + 1) == default_jobs(None) == cores()   # a large sweep, a study
 
 
