@@ -61,12 +61,10 @@ def main() -> None:
                  for wf in (2.0, 8.0)]
     for integrator, wf, options in controls:
         t0 = time.perf_counter()
-        seen = run((0.05,), 0.025, wf, integrator, **options)
-        eps, v, x_end, states = seen.records[0]
-        first.append({"integrator": integrator, "wait_factor": wf,
-                      **{k: v for k, v in options.items() if k == "dt"}, **options.get("integrator_options", {}),
-                      "x_end_over_L": float(x_end[0]), "max_v": float(v[0]), "state": states[0],
-                      "wall_s": round(time.perf_counter() - t0, 1)})
+        _, speed, x_end, states = run((0.05,), 0.025, wf, integrator, **options).records[0]
+        first.append({"integrator": integrator, "wait_factor": wf, "dt": options.get("dt"),
+                      **options.get("integrator_options", {}), "x_end_over_L": float(x_end[0]),
+                      "max_v": float(speed[0]), "state": states[0], "wall_s": round(time.perf_counter() - t0, 1)})
         print(first[-1], flush=True)
     out = {"moving_at_record": moving, "median_max_v": float(np.median(speeds)), "first_cell": first}
     OUT.write_text(json.dumps(out, indent=1))

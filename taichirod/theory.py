@@ -24,19 +24,20 @@ from functools import cached_property, lru_cache
 import numpy as np
 from scipy.special import ellipe, ellipeinc, ellipk, ellipkinc
 
-# ---------------------------------------------------------------- linear theory
-def _tan_root() -> float:
-    """The root of tan(q) = q in (pi, 3 pi / 2), where tan(q) - q increases: bisection to
-    machine precision."""
-    lo, hi = np.pi, 1.5 * np.pi
-    for _ in range(60):
+
+def _bisect(fun, lo, hi, steps: int = 60, bracket: bool = False):
+    """Elementwise root of an increasing fun between lo (fun < 0) and hi (fun > 0), or with
+    bracket its last (lo, hi)."""
+    for _ in range(steps):
         mid = 0.5 * (lo + hi)
-        lo, hi = (lo, mid) if np.tan(mid) > mid else (mid, hi)
-    return 0.5 * (lo + hi)
+        up = fun(mid) > 0.0
+        lo, hi = np.where(up, lo, mid), np.where(up, mid, hi)
+    return (lo, hi) if bracket else 0.5 * (lo + hi)
 
 
+# ---------------------------------------------------------------- linear theory
 #: root of tan(q) = q in (pi, 3 pi/2): q = sqrt(f_y) of the linear theory (~4.4934)
-LINEAR_SQRT_FY = _tan_root()
+LINEAR_SQRT_FY = float(_bisect(lambda q: np.tan(q) - q, np.pi, 1.5 * np.pi))   # increasing there
 #: semicircle estimate of the areal-contact strain, 1 - 2/pi (main text)
 EPS_MAX_SEMICIRCLE = 1.0 - 2.0 / np.pi
 
@@ -225,16 +226,6 @@ def _strain(k):
     beta = _beta(k)
     i_c, i_s, root_f = _pendulum(beta, k)
     return 1.0 - (i_c * np.cos(beta) + i_s * np.sin(beta)) / root_f, beta
-
-
-def _bisect(fun, lo, hi, steps: int = 60, bracket: bool = False):
-    """Elementwise root of an increasing fun between lo (fun < 0) and hi (fun > 0), or with
-    bracket its last (lo, hi)."""
-    for _ in range(steps):
-        mid = 0.5 * (lo + hi)
-        up = fun(mid) > 0.0
-        lo, hi = np.where(up, lo, mid), np.where(up, mid, hi)
-    return (lo, hi) if bracket else 0.5 * (lo + hi)
 
 
 def distance_to_curve(points_xy, curve_xy):
