@@ -17,6 +17,15 @@ INTEGRATORS = {"ab2": "ab2:AdamsBashforth2",
                "incremental": "incremental:IncrementalMinimisation"}
 """name -> module:class."""
 
+CREEP_LENGTH = 1e-6
+"""The incremental solver's default creep length eps [b0], which smooths static friction
+(incremental.py). On tests/test_settle.py's 14 L_g feeds, against the whole string solved at
+eps = 1e-6: at 1e-7 every bead within 0.8e-3 and 2.8e-3 L_g, at 1e-5 within 4.9e-3 and 1.0e-2 L_g;
+settled (settle.py), 9e-5 L_g at 1e-6, but 1.4e-2 and 0.11 L_g at 1e-5 (0.22 L_g at 3e-6, with
+friction between strings): a held bead does not creep as the smoothed friction lets it. So eps
+stays 1e-6, though 1e-5 takes the thin string's stacked feed through 3x fewer factorisations
+(README "Coiling physics", Speed)."""
+
 DEFAULT = "implicit"
 """The integrator of a scene or a Simulation that names none: it reproduces ab2 at a
 fraction of the cost (README "Speed and accuracy")."""

@@ -33,7 +33,7 @@ import taichi as ti
 from ..forces import build_terms, compose
 from ..forces.substrate import lj_normal
 from ..friction import FREE, SLIP, STICK
-from . import threads
+from . import CREEP_LENGTH, threads
 from .implicit import BackwardEuler, Count, Step
 from .pair_friction import PairFriction
 from .settle import CREEP, Settling
@@ -56,7 +56,7 @@ class IncrementalMinimisation(BackwardEuler):
     pair_friction = True
     restarts = False        # its increments are not error-controlled: nothing to restart
 
-    def __init__(self, model, state, dt: float | None = None, drag: float = 1.0, eps: float = 1e-6,
+    def __init__(self, model, state, dt: float | None = None, drag: float = 1.0, eps: float = CREEP_LENGTH,
                  passes: int = 1, settle: bool = True):
         """dt: the step [2 b0 / u] (default u dt = INCREMENT b0); drag: the factor on gamma
         (0: quasi-static); eps: the creep length, a fraction of b0; passes: minimisations per

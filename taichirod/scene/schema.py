@@ -11,7 +11,7 @@ from typing import Annotated, Literal, Optional
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from ..integrators import DEFAULT as DEFAULT_INTEGRATOR, INTEGRATORS
+from ..integrators import CREEP_LENGTH, DEFAULT as DEFAULT_INTEGRATOR, INTEGRATORS
 
 POINT_FIELDS = ("velocity", "force", "contact", "friction", "curvature")
 """The point fields of a VTK frame (observers/vtk.py)."""
@@ -152,7 +152,7 @@ class Integrator(Strict):
     drag: float = Field(1.0, ge=0, description="incremental: the factor "
                         "on the drag gamma; 1 the model's dynamics, 0 the quasi-static limit "
                         "(Q / drag is the effective Q) [-]")
-    eps: float = Field(1e-6, gt=0, lt=1, description="incremental: the creep length that "
+    eps: float = Field(CREEP_LENGTH, gt=0, lt=1, description="incremental: the creep length that "
                        "smooths static friction, a fraction of b0 [-]")
     passes: int = Field(1, ge=1, le=16, description="incremental: minimisations per step "
                         "while the friction coefficients change (1: SM Eq. 9 one step late)")

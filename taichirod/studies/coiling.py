@@ -23,6 +23,7 @@ import numpy as np
 
 from ..executor import run_tasks
 from ..files import replace_text
+from ..integrators import CREEP_LENGTH
 from ..model import B0_PAPER, Model, paper_model
 from ..observers.coiling import (COLUMNS as COILING_COLUMNS, LOOP_COLUMNS, CoilingObserver,
                                  coiling_rows)
@@ -189,7 +190,8 @@ def coiling_study(out_dir, heights=(1.0, 2.0, 3.0, 4.0, 6.0), L_over_Lg=(), fed:
     steady coil of the loops as laid (steady_loops)), out_dir/coiling.png, and each run's own
     folder out_dir/feeds/H_<H/L_g>/ (observables.csv with the coiling columns, loops.csv, the
     VTK series) or out_dir/pushes/. coiling.csv is rewritten as each feed ends; a rerun with the
-    same parameters (out/study.json) skips the finished feeds (one cut short runs again).
+    same parameters (out/study.json; the incremental solver's creep length among them) skips the
+    finished feeds (one cut short runs again).
     settle: the incremental solver's settling (integrators/settle.py). parallel: executor
     options (executor.run_tasks), the feeds its tasks, one core each. Returns the rows.
     """
@@ -197,7 +199,9 @@ def coiling_study(out_dir, heights=(1.0, 2.0, 3.0, 4.0, 6.0), L_over_Lg=(), fed:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     done = _finished_feeds(out, {"fed": fed, "samples": samples, "integrator": integrator, "dt": dt,
-                                 "step": step, **({} if settle else {"settle": False}), **model_options})
+                                 "step": step, **({} if settle else {"settle": False}),
+                                 **({"creep_length": CREEP_LENGTH} if integrator == "incremental" else {}),
+                                 **model_options})
     todo = [h for h in heights if h not in done]
     run = partial(feed_run, fed=fed, samples=samples, integrator=integrator, dt=dt, step=step,
                   settle=settle, **model_options)
