@@ -1,11 +1,12 @@
 """Where a coiling feed with contact spends its time: one feed of the incremental solver from
-H = 3 L_g (the study's string at 6 beads per L_g, capsules of d = diameter L_g), timed per record
+H = 3 L_g (the study's string at 6 beads per L_g, k_ex b0^2 = 3 k_b, capsules of d = diameter L_g), timed per record
 window (an observer) with the step control's counts (integrator_stats) at its end. Writes
 benchmarks/results/coil_feed_profile.json (the summary and one row per window: wall [s],
 accepted and rejected steps, Newton iterations, factorisations, Woodbury terms of the last
 Jacobian, beads at rest (the prefix n_rest, and all asleep), free beads) and prints the summary (README "Coiling physics", Speed).
 
-    python benchmarks/bench_coil_feed_profile.py [--fed 45] [--diameter 0.02] [--mu-self 1] [--out JSON]
+    python benchmarks/bench_coil_feed_profile.py [--fed 45] [--diameter 0.02] [--mu-self 1]
+        [--records 100] [--seed 0] [--eps 1e-6] [--out JSON]
 """
 from __future__ import annotations
 
@@ -14,13 +15,14 @@ import json
 import time
 from pathlib import Path
 
+from taichirod.integrators import CREEP_LENGTH
 from taichirod.integrators.implicit import Count
 from taichirod.integrators.settle import SETTLE_STEPS
 from taichirod.observers.base import Observer
 from taichirod.observers.coiling import CoilingObserver
 from taichirod.protocols import make_feed
 from taichirod.simulation import Simulation
-from taichirod.studies.coiling import STEP_OVER_LG, coil_model
+from taichirod.studies.coiling import STEP_OVER_LG, STUDY, coil_model
 
 OUT = Path(__file__).parent / "results" / "coil_feed_profile.json"
 COUNTS = ("ACCEPTED", "REJECTED_NEWTON", "NEWTON", "HESSIANS")
@@ -44,20 +46,22 @@ class WindowProfile(Observer):
         self.last = now
 
 
-def profile(fed: float, diameter: float, mu_self: float, records: int = 100) -> dict:
+def profile(fed: float, diameter: float, mu_self: float, records: int = 100, seed: int = 0,
+            eps: float = CREEP_LENGTH) -> dict:
     model = coil_model(fed=fed, beads_per_Lg=6, diameter_over_Lg=diameter, contact="segments",
-                       mu_self=mu_self)
+                       mu_self=mu_self, k_ex_ratio=STUDY["k_ex_ratio"], seed=seed)
     L_g = float(model.L_g[0])
     dt = STEP_OVER_LG * L_g / model.u
     coil, windows = CoilingObserver(), WindowProfile()
     sim = Simulation(model, make_feed(model, 3.0 * L_g, model.L, samples=records),
                      integrator="incremental", dt=dt, observers=[coil, windows],
-                     integrator_options={"dt": dt})
+                     integrator_options={"dt": dt, "eps": eps})
     t0 = time.perf_counter()
     sim.run()
     laid = coil.coil(0)
     stats = {k: v[0] for k, v in sim.integrator.stats().items() if isinstance(v, list) and len(v) == 1}
     summary = {"fed_over_Lg": fed, "diameter_over_Lg": diameter, "mu_self": mu_self, "N": model.N,
+               "records": records, "seed": seed, "eps": eps, "loops_over_Lg": [lp["radius"] / L_g for lp in coil.loops[0]],
                "wall_s": time.perf_counter() - t0, "compile_s": sim.compile_s,
                "stepping_s": sum(w["wall_s"] for w in windows.windows), **stats,
                "R_C_over_Lg": laid["R_C"] / L_g, "pattern": laid["pattern"]}
@@ -69,15 +73,19 @@ def main():
     p.add_argument("--fed", type=float, default=45.0, help="fed length / L_g")
     p.add_argument("--diameter", type=float, default=0.02, help="contact diameter / L_g")
     p.add_argument("--mu-self", type=float, default=1.0, help="friction between string and string")
+    p.add_argument("--records", type=int, default=100, help="record windows (the study: 300)")
+    p.add_argument("--seed", type=int, default=0, help="the feeder's noise")
+    p.add_argument("--eps", type=float, default=CREEP_LENGTH, help="the solver's creep length [b0]")
     p.add_argument("--out", type=Path, default=OUT, help="the JSON written")
     args = p.parse_args()
-    result = profile(args.fed, args.diameter, args.mu_self)
+    result = profile(args.fed, args.diameter, args.mu_self, args.records, args.seed, args.eps)
     args.out.write_text(json.dumps(result, indent=1, default=float))
     s = result["summary"]
     print(f"{s['fed_over_Lg']:g} L_g, d = {s['diameter_over_Lg']:g} L_g, mu_self = {s['mu_self']:g}: "
           f"{s['stepping_s']:.0f} s stepping (+ {s['compile_s']:.0f} s kernels' preparation), "
           f"{s['accepted']} steps, {s['newton']} Newton iterations, {s['hessians']} factorisations; "
-          f"{s['pattern']}, R_C / L_g = {s['R_C_over_Lg']:.4f}")
+          f"{s['pattern']}, R_C / L_g = {s['R_C_over_Lg']:.4f}, loops / L_g "
+          f"{', '.join(f'{r:.3f}' for r in s['loops_over_Lg'])}")
     walls = [w["wall_s"] for w in result["windows"]]
     tail = sum(walls[int(0.85 * len(walls)):]) / sum(walls)
     print(f"the last 15% of the feed: {100 * tail:.0f}% of the stepping")
