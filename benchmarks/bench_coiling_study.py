@@ -18,7 +18,7 @@ the same fraction of R_C (Q is a parameter of the physics, the feed speed: its s
 own curves). Writes benchmarks/results/coiling_study.json and
 renders/coiling_study.png, and prints the table (~3 h on two cores; a rerun reuses the finished feeds).
 
-    python benchmarks/bench_coiling_study.py [--out runs/coiling_study] [--jobs 2]
+    python benchmarks/bench_coiling_study.py [--out runs/coiling_study] [--jobs 2] [--long] [--set NAME ...]
 """
 from __future__ import annotations
 
@@ -139,20 +139,25 @@ def main():
     p.add_argument("--out", default="runs/coiling_study", help="folder of the studies")
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="feeds at once")
     p.add_argument("--long", action="store_true", help="also the thin string to 90 L_g (LONG)")
+    p.add_argument("--set", nargs="*", choices=sorted({**SETS, **LONG}),
+                   help="run only these sets (no json, no plot)")
     args = p.parse_args()
     out = Path(args.out)
     sets = {**SETS, **(LONG if args.long else {})}
+    if args.set:
+        sets = {name: {**SETS, **LONG}[name] for name in args.set}
     runs = {name: coiling_study(out / name, heights=heights, fed=fed, samples=SAMPLES,
                                 parallel={"jobs": args.jobs}, **options)
             for name, (options, heights, fed) in sets.items()}
-    bars = error_bars(runs)
-    keep = ("H_over_Lg", "R_C_over_Lg", "R_C_err_over_Lg", "R_C_sd_over_Lg", "loops", "steady_loops",
-            "fed_steady_over_Lg", "layers", "pattern", "R_over_Lg", "wall_s", "steps")
-    result = {"sets": {name: {"options": sets[name][0], "fed_over_Lg": sets[name][2],
-                              "rows": [{k: r[k] for k in keep} for r in rows]} for name, rows in runs.items()},
-              "R_C_error_over_Lg": {str(h): e for h, e in sorted(bars.items())}}
-    (HERE / "results" / "coiling_study.json").write_text(json.dumps(result, indent=1, default=float))
-    plot(runs, bars, out, HERE.parent / "renders" / "coiling_study.png")
+    bars = {} if args.set else error_bars(runs)
+    if not args.set:
+        keep = ("H_over_Lg", "R_C_over_Lg", "R_C_err_over_Lg", "R_C_sd_over_Lg", "loops", "steady_loops",
+                "fed_steady_over_Lg", "layers", "pattern", "R_over_Lg", "wall_s", "steps")
+        result = {"sets": {name: {"options": sets[name][0], "fed_over_Lg": sets[name][2],
+                                  "rows": [{k: r[k] for k in keep} for r in rows]} for name, rows in runs.items()},
+                  "R_C_error_over_Lg": {str(h): e for h, e in sorted(bars.items())}}
+        (HERE / "results" / "coiling_study.json").write_text(json.dumps(result, indent=1, default=float))
+        plot(runs, bars, out, HERE.parent / "renders" / "coiling_study.png")
     for name, rows in runs.items():
         for r in rows:
             err = bars.get(r["H_over_Lg"]) if name.startswith("laying") and name in ("laying", "laying_high") else None

@@ -4,7 +4,7 @@ the coiling study's thin_mu_self1_45) fed from H = 3 L_g to 45 L_g, and the same
 one ingredient at a time:
 - bpl8: 8 beads per L_g instead of 6 (resolution);
 - step: half the step, u dt = L_g / 320;
-- seed1, seed2, seed3: other draws of the feeder's noise (the pattern a feed lays is one
+- seed1 .. seed7: other draws of the feeder's noise (the pattern a feed lays is one
   realisation: an ensemble says how often a stacked steady coil forms, and its spread);
 - Q100: the feed 10x slower (Q = 100, the laying's quasi-static limit within ~1%); mu_self2:
   twice the friction between strings; mu1, mu1_seed1, mu1_seed2 (mu1_step at half the step):
@@ -36,7 +36,7 @@ from taichirod.studies.coiling import coiling_study
 HERE = Path(__file__).parent
 BASE = friction(THIN, 1.0)
 SETS = {"base": BASE, "bpl8": dict(BASE, beads_per_Lg=8), "step": dict(BASE, step=STEP / 2),
-        **{f"seed{s}": dict(BASE, seed=s) for s in (1, 2, 3)}, "Q100": dict(BASE, Q=100.0),
+        **{f"seed{s}": dict(BASE, seed=s) for s in range(1, 8)}, "Q100": dict(BASE, Q=100.0),
         "mu_self2": friction(THIN, 2.0), "mu1": dict(BASE, mu=1.0),
         "mu1_seed1": dict(BASE, mu=1.0, seed=1), "H1": dict(BASE, heights=(1.0,)),
         "H10": dict(BASE, heights=(10.0,)), "mu1_90": dict(BASE, mu=1.0, fed=90.0),
