@@ -3,7 +3,9 @@ H = 3 L_g (the study's string at 6 beads per L_g, k_ex b0^2 = 3 k_b, capsules of
 window (an observer) with the step control's counts (integrator_stats) at its end. Writes
 benchmarks/results/coil_feed_profile.json (the summary and one row per window: wall [s],
 accepted and rejected steps, Newton iterations, factorisations, Woodbury terms of the last
-Jacobian, beads at rest (the prefix n_rest, and all asleep), free beads) and prints the summary (README "Coiling physics", Speed).
+Jacobian, beads at rest (the prefix n_rest, and all asleep), free beads), rewritten after each
+window while the feed runs (summary {"unfinished": true}), and prints the summary (README
+"Coiling physics", Speed).
 
     python benchmarks/bench_coil_feed_profile.py [--fed 45] [--diameter 0.02] [--mu-self 1]
         [--records 100] [--seed 0] [--eps 1e-6] [--out JSON]
@@ -16,6 +18,7 @@ import time
 from pathlib import Path
 
 from taichirod.integrators import CREEP_LENGTH
+from taichirod.files import replace_text
 from taichirod.integrators.implicit import Count
 from taichirod.integrators.settle import SETTLE_STEPS
 from taichirod.observers.base import Observer
@@ -29,7 +32,11 @@ COUNTS = ("ACCEPTED", "REJECTED_NEWTON", "NEWTON", "HESSIANS")
 
 
 class WindowProfile(Observer):
-    """Per record window: its wall time and the step control's counts at its end."""
+    """Per record window: its wall time and the step control's counts at its end; with a path,
+    the windows so far are written there after each (a long feed cut short keeps them)."""
+
+    def __init__(self, path: Path | None = None):
+        self.path = path
 
     def begin(self, sim):
         self.sim, self.windows, self.last = sim, [], time.perf_counter()
@@ -44,15 +51,17 @@ class WindowProfile(Observer):
                                               >= SETTLE_STEPS).sum()),
                              "n_free": int(snap.n_free[0])})
         self.last = now
+        if self.path is not None:
+            replace_text(self.path, json.dumps({"summary": {"unfinished": True}, "windows": self.windows}, indent=1))
 
 
 def profile(fed: float, diameter: float, mu_self: float, records: int = 100, seed: int = 0,
-            eps: float = CREEP_LENGTH) -> dict:
+            eps: float = CREEP_LENGTH, out: Path | None = None) -> dict:
     model = coil_model(fed=fed, beads_per_Lg=6, diameter_over_Lg=diameter, contact="segments",
                        mu_self=mu_self, k_ex_ratio=STUDY["k_ex_ratio"], seed=seed)
     L_g = float(model.L_g[0])
     dt = STEP_OVER_LG * L_g / model.u
-    coil, windows = CoilingObserver(), WindowProfile()
+    coil, windows = CoilingObserver(), WindowProfile(out)
     sim = Simulation(model, make_feed(model, 3.0 * L_g, model.L, samples=records),
                      integrator="incremental", dt=dt, observers=[coil, windows],
                      integrator_options={"dt": dt, "eps": eps})
@@ -78,7 +87,7 @@ def main():
     p.add_argument("--eps", type=float, default=CREEP_LENGTH, help="the solver's creep length [b0]")
     p.add_argument("--out", type=Path, default=OUT, help="the JSON written")
     args = p.parse_args()
-    result = profile(args.fed, args.diameter, args.mu_self, args.records, args.seed, args.eps)
+    result = profile(args.fed, args.diameter, args.mu_self, args.records, args.seed, args.eps, args.out)
     args.out.write_text(json.dumps(result, indent=1, default=float))
     s = result["summary"]
     print(f"{s['fed_over_Lg']:g} L_g, d = {s['diameter_over_Lg']:g} L_g, mu_self = {s['mu_self']:g}: "
