@@ -1,6 +1,7 @@
 """Coiling observables (observers/coiling.py) on strings of known geometry, their columns in
 observables.csv, and a small run of the coiling study."""
 import csv
+import json
 from types import SimpleNamespace
 
 import numpy as np
@@ -11,6 +12,7 @@ from taichirod.observers import coiling
 from taichirod.friction import FREE, STICK
 from taichirod.observers.base import Snapshot
 from taichirod.observers.observables import COLUMNS, ObservablesCSV
+from taichirod.integrators import CREEP_LENGTH
 from taichirod.studies.coiling import coiling_study
 
 
@@ -147,6 +149,19 @@ def test_a_study_keeps_each_finished_feed_and_a_rerun_skips_it(tmp_path):
     assert [r["H_over_Lg"] for r in again] == [1.6, 1.8]
     with pytest.raises(ValueError, match="other parameters"):
         coiling_study(tmp_path, heights=(1.6,), fed=3.0, beads_per_Lg=4, samples=4)
+
+
+def test_a_study_folder_of_another_creep_length_is_not_reused(tmp_path):
+    # The incremental solver's creep length changes every feed (integrators.CREEP_LENGTH), so
+    # it is one of the parameters in study.json: feeds made with another value are refused,
+    # not skipped as finished. (No heights: nothing runs, study.json is written.)
+    coiling_study(tmp_path, heights=(), beads_per_Lg=4)
+    meta = json.loads((tmp_path / "study.json").read_text())
+    assert meta["creep_length"] == CREEP_LENGTH
+    coiling_study(tmp_path, heights=(), beads_per_Lg=4)                # the same: accepted
+    (tmp_path / "study.json").write_text(json.dumps({**meta, "creep_length": 10 * CREEP_LENGTH}))
+    with pytest.raises(ValueError, match="other parameters"):
+        coiling_study(tmp_path, heights=(), beads_per_Lg=4)
 
 
 @pytest.mark.slow
