@@ -125,15 +125,19 @@ class ContactJacobian:
 
     @ti.func
     def load_column(self, r, p, b: ti.template()):
-        """b <- k_p v_p (the caller applies P: zeroes the rows that carry no force)."""
+        """b <- k_p v_p (the caller applies P: zeroes the rows that carry no force); returns the
+        beads lo .. hi - 1 that hold its nonzero rows."""
         D = ti.static(self.model.dim)
         for k in range(self.state.start(r) * D, self.state.extent(r) * D):
             b[r, k] = 0.0
         i, j, s, t = self.p_i[r, p], self.p_j[r, p], self.p_s[r, p], self.p_t[r, p]
+        lo, hi = self.model.N, 0
         for q in range(self.members):
             bead, weight = self.member(i, j, s, t, q)
+            lo, hi = ti.min(lo, bead), ti.max(hi, bead + 1)
             for a in ti.static(range(D)):
                 b[r, bead * D + a] += self.k[r, p] * weight * self.n[r, p][a]
+        return lo, hi
 
     @ti.func
     def store_column(self, r, p, b: ti.template()):

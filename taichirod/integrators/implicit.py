@@ -377,10 +377,10 @@ class BackwardEuler:
             self._friction_terms(r)
         self._factor(r)
         if ti.static(self.has_contact):
-            for p in range(self.contact.m[r]):
-                self.contact.load_column(r, p, self.b)
-                self._mask(r)
-                self._solve_band(r)
+            for p in range(self.contact.m[r]):              # its beads' rows, the rest 0: the
+                lo, hi = self.contact.load_column(r, p, self.b)   # mask and the forward sweep
+                self._mask_rows(r, lo, hi)                  # start there
+                self._solve_band(r, ti.max(lo, self.state.first(r)) * self.model.dim)
                 self.contact.store_column(r, p, self.b)
             self.contact.factor(r)
 
@@ -446,8 +446,13 @@ class BackwardEuler:
     def _mask(self, r):
         """Zero the rows of b that carry no force: prescribed and resting beads (those a contact
         term can reach, from start(r)), stuck in-plane DOFs."""
+        self._mask_rows(r, self.state.start(r), self.state.extent(r))
+
+    @ti.func
+    def _mask_rows(self, r, lo, hi):
+        """_mask on the rows of beads lo .. hi - 1."""
         D = ti.static(self.model.dim)
-        for i in range(self.state.start(r), self.state.extent(r)):
+        for i in range(lo, hi):
             for a in ti.static(range(D)):
                 if not self._free_row(r, i, a):
                     self.b[r, i * D + a] = 0.0
@@ -472,16 +477,17 @@ class BackwardEuler:
     @ti.func
     def _solve(self, r):
         """b <- J^-1 b: the band's LU factors, then the contacts' correction."""
-        self._solve_band(r)
+        self._solve_band(r, self.state.first(r) * self.model.dim)
         if ti.static(self.has_contact):
             self.contact.correct(r, self.b)
 
     @ti.func
-    def _solve_band(self, r):
-        """b <- A^-1 b with the LU factors of _factor."""
+    def _solve_band(self, r, lo):
+        """b <- A^-1 b with the LU factors of _factor, b's rows before lo (>= first(r) D) 0: the
+        forward sweep starts there."""
         w = ti.static(self.w)
         n, first = self.state.extent(r) * self.model.dim, self.state.first(r) * self.model.dim
-        for k in range(first, n):
+        for k in range(lo, n):
             for i in range(k + 1, ti.min(k + w + 1, n)):
                 self.b[r, i] -= self.A[r, i, k - i + w] * self.b[r, k]
         for kk in range(n - first):
