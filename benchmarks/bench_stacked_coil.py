@@ -13,14 +13,14 @@ one ingredient at a time:
   numerics, so not in the error bar; H1, H10: fed from H = 1 and 10 L_g instead of 3 (the
   coiling study's rows from those heights, laid again with the settle fix); mu1_90: mu1 fed to
   90 L_g (does the stack without a friction contrast stay steady? hours: stopped at 60 L_g here,
-  its loops in results/reanalysed_feeds.txt).
+  its loops in results/reanalysed_feeds.txt; run only with --long or --set mu1_90).
 Each set is one coiling study in OUT/<name>/ (a rerun skips the feeds it finds there). Writes
 benchmarks/results/stacked_coil.json and prints, per feed, what formed, R_C / L_g and the wall
 time, then R_C over the draws of the noise that formed a steady coil and its error bar
 (error_bar: their spread, R_C's standard error, the changes with resolution and step).
-~4-25 minutes a feed on one core.
+~1-15 minutes a feed on one core.
 
-    python benchmarks/bench_stacked_coil.py [--out runs/stacked_coil] [--set NAME ...]
+    python benchmarks/bench_stacked_coil.py [--out runs/stacked_coil] [--set NAME ...] [--long]
 """
 from __future__ import annotations
 
@@ -41,6 +41,8 @@ SETS = {"base": BASE, "bpl8": dict(BASE, beads_per_Lg=8), "step": dict(BASE, ste
         "mu1_seed1": dict(BASE, mu=1.0, seed=1), "H1": dict(BASE, heights=(1.0,)),
         "H10": dict(BASE, heights=(10.0,)), "mu1_90": dict(BASE, mu=1.0, fed=90.0),
         "mu1_seed2": dict(BASE, mu=1.0, seed=2), "mu1_step": dict(BASE, mu=1.0, step=STEP / 2)}
+LONG = ("mu1_90",)
+"""The sets of hours, left out of a full run without --long."""
 H, FED = 3.0, 45.0
 KEEP = ("R_C_over_Lg", "R_C_err_over_Lg", "R_C_sd_over_Lg", "loops", "steady_loops",
         "fed_steady_over_Lg", "layers", "pattern", "R_over_Lg", "overlap_over_sigma", "steps", "wall_s")
@@ -68,9 +70,10 @@ def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--out", default="runs/stacked_coil", help="folder of the studies")
     p.add_argument("--set", nargs="*", choices=sorted(SETS), help="run only these sets (no summary)")
+    p.add_argument("--long", action="store_true", help=f"a full run with {', '.join(LONG)} too (hours)")
     args = p.parse_args()
     out = Path(args.out)
-    names = args.set or list(SETS)
+    names = args.set or [n for n in SETS if args.long or n not in LONG]
     rows = {name: coiling_study(out / name, **{"heights": (H,), "fed": FED, **SETS[name]},
                                 samples=SAMPLES, parallel={"jobs": 1})[0] for name in names}
     for name, r in rows.items():

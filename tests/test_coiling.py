@@ -12,7 +12,7 @@ from taichirod.observers import coiling
 from taichirod.friction import FREE, STICK
 from taichirod.observers.base import Snapshot
 from taichirod.observers.observables import COLUMNS, ObservablesCSV
-from taichirod.integrators import CREEP_LENGTH
+from taichirod.integrators import CREEP_LENGTH, SELF_CREEP_LENGTH
 from taichirod.studies.coiling import coiling_study
 
 
@@ -151,15 +151,17 @@ def test_a_study_keeps_each_finished_feed_and_a_rerun_skips_it(tmp_path):
         coiling_study(tmp_path, heights=(1.6,), fed=3.0, beads_per_Lg=4, samples=4)
 
 
-def test_a_study_folder_of_another_creep_length_is_not_reused(tmp_path):
-    # The incremental solver's creep length changes every feed (integrators.CREEP_LENGTH), so
-    # it is one of the parameters in study.json: feeds made with another value are refused,
-    # not skipped as finished. (No heights: nothing runs, study.json is written.)
+@pytest.mark.parametrize("key, value", [("creep_length", CREEP_LENGTH), ("creep_length_self", SELF_CREEP_LENGTH)])
+def test_a_study_folder_of_another_creep_length_is_not_reused(tmp_path, key, value):
+    # The incremental solver's creep lengths change every feed (integrators.CREEP_LENGTH on
+    # the substrate, SELF_CREEP_LENGTH between strings), so they are parameters in study.json:
+    # feeds made with other values are refused, not skipped as finished. (No heights: nothing
+    # runs, study.json is written.)
     coiling_study(tmp_path, heights=(), beads_per_Lg=4)
     meta = json.loads((tmp_path / "study.json").read_text())
-    assert meta["creep_length"] == CREEP_LENGTH
+    assert meta[key] == value
     coiling_study(tmp_path, heights=(), beads_per_Lg=4)                # the same: accepted
-    (tmp_path / "study.json").write_text(json.dumps({**meta, "creep_length": 10 * CREEP_LENGTH}))
+    (tmp_path / "study.json").write_text(json.dumps({**meta, key: 10 * value}))
     with pytest.raises(ValueError, match="other parameters"):
         coiling_study(tmp_path, heights=(), beads_per_Lg=4)
 

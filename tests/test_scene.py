@@ -60,6 +60,7 @@ dt_init = 1e-7
 event_tol = 1e-6
 drag = 0.5
 eps = 1e-5
+eps_self = 1e-4
 passes = 2
 settle = false
 [sweep]
@@ -210,6 +211,7 @@ def test_readme_documents_every_key():
     ("integrator.dt", "inf"), ("sweep.mu", "[nan]"), ("rod.length", "inf"), ("rod.k_b", "inf"),
     ("protocol.wait_factor", "inf"), ("protocol.settle", "inf"), ("output.every", "inf"),
     ("gravity.L_over_Lg", "-inf"), ("render.camera.position", "[nan, 0, 0]"), ("integrator.drag", "inf"),
+    ("integrator.eps_self", "nan"),
 ])
 def test_inf_and_nan_are_refused_naming_the_key(key, value):
     # once: dt = inf ran 0 steps and exited 0, mu = nan ran and reported P, rod.length = inf

@@ -4,6 +4,7 @@ of its Newton system. The reference is the same feed with every bead solved at e
 import numpy as np
 import pytest
 
+from taichirod.integrators import SELF_CREEP_LENGTH
 from taichirod.integrators.settle import AUDIT
 from taichirod.observers.coiling import CoilingObserver
 from taichirod.protocols import make_feed
@@ -40,3 +41,30 @@ def test_settling_lays_the_string_that_solving_every_bead_lays(options):
     assert stats["audits"][0] >= stats["accepted"][0] // (AUDIT + 1)
     assert np.abs(x - x_ref).max() < 2e-3 * L_g
     assert coil.rows[-1]["n_loops"] == pytest.approx(coil_ref.rows[-1]["n_loops"], abs=0.02)
+
+
+@pytest.mark.slow
+def test_settling_and_the_self_creep_length_hold_with_friction_between_strings():
+    # The study's thin string (capsules of d = L_g / 20, 6 beads per L_g, mu_self = 1) fed
+    # 24 L_g from H = 3 L_g: its first loop lands on the line laid before it, so pairs in
+    # contact carry friction between strings (13-14 at the end; the feed above has none).
+    # Reference: the whole string solved at every step. Settled, every bead ends within 0.2% of
+    # L_g of it (measured 3.3e-4 L_g at eps_self = 1e-6 b0, 3.7e-4 at the default 1e-5); and
+    # the whole string at the default eps_self ends within the same 0.2% of L_g of the whole
+    # string at 1e-6 (measured 1.6e-3 L_g), the smoothing's change of the model.
+    def stacked(settle, eps_self=SELF_CREEP_LENGTH):
+        model = coil_model(fed=24.0, beads_per_Lg=6, diameter_over_Lg=0.05, contact="segments",
+                           mu_self=1.0, k_ex_ratio=3.0)
+        dt = STEP_OVER_LG * float(model.L_g[0]) / model.u
+        sim = Simulation(model, make_feed(model, 3.0 * float(model.L_g[0]), model.L, samples=10),
+                         integrator="incremental", dt=dt,
+                         integrator_options={"dt": dt, "settle": settle, "eps_self": eps_self})
+        x = sim.run().x[0]
+        return x, sim.integrator.stats(), int(sim.integrator.pairs.m.to_numpy()[0]), float(model.L_g[0])
+
+    x_ref, _, pairs, L_g = stacked(False)
+    x, stats, _, _ = stacked(True)
+    x_fine, _, _, _ = stacked(False, eps_self=1e-6)
+    assert pairs > 0 and stats["slept"][0] > 0
+    assert np.abs(x - x_ref).max() < 2e-3 * L_g
+    assert np.abs(x_ref - x_fine).max() < 2e-3 * L_g

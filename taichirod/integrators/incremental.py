@@ -6,7 +6,8 @@
 U the energy of stretch, bend, excluded volume, gravity and the LJ wall (SM Eqs. 2-8), |.|_t the
 in-plane part, c_i = mu_i N_i: Coulomb-Amontons friction (SM Eq. 9) as its rate-independent
 dissipation potential, eps a creep length that smooths its kink at rest; with self_contact.mu,
-the same dissipation on the relative slip of each self-contact pair (pair_friction.py).
+the same dissipation on the relative slip of each self-contact pair (pair_friction.py), with its
+own creep length eps_self.
 grad Phi = 0 is gamma drag (x - x_n) / dt = F(x) + friction: drag = 1 is backward Euler of
 SM Eq. 1, drag = 0 the quasi-static limit Q = m g / (gamma u) -> inf (every step an energy
 minimum), drag = q sets Q / q. A bead at rest feels up to mu N (it holds while |T~| <= mu N);
@@ -33,7 +34,7 @@ import taichi as ti
 from ..forces import build_terms, compose
 from ..forces.substrate import lj_normal
 from ..friction import FREE, SLIP, STICK
-from . import CREEP_LENGTH, threads
+from . import CREEP_LENGTH, SELF_CREEP_LENGTH, threads
 from .implicit import BackwardEuler, Count, Step
 from .pair_friction import PairFriction
 from .settle import CREEP, Settling
@@ -57,24 +58,26 @@ class IncrementalMinimisation(BackwardEuler):
     restarts = False        # its increments are not error-controlled: nothing to restart
 
     def __init__(self, model, state, dt: float | None = None, drag: float = 1.0, eps: float = CREEP_LENGTH,
-                 passes: int = 1, settle: bool = True):
+                 eps_self: float = SELF_CREEP_LENGTH, passes: int = 1, settle: bool = True):
         """dt: the step [2 b0 / u] (default u dt = INCREMENT b0); drag: the factor on gamma
-        (0: quasi-static); eps: the creep length, a fraction of b0; passes: minimisations per
-        step while the friction coefficients change (1: they follow SM Eq. 9 one step late);
-        settle: beads at rest leave the Newton system (settle.py)."""
+        (0: quasi-static); eps: the creep length on the substrate, eps_self between string and
+        string, fractions of b0; passes: minimisations per step while the friction coefficients
+        change (1: they follow SM Eq. 9 one step late); settle: beads at rest leave the Newton
+        system (settle.py)."""
         if model.terms.v_th:
             raise ValueError("substrate.v_th: the incremental integrator has no velocity threshold "
                              "(its friction is rate-independent); use implicit or ab2")
         if not (drag >= 0.0 and math.isfinite(drag)):
             raise ValueError(f"integrator.drag: must be a finite number >= 0, got {drag}")
-        if not (eps > 0.0 and math.isfinite(eps)):
-            raise ValueError(f"integrator.eps: must be a finite number > 0, got {eps}")
+        for key, value in (("eps", eps), ("eps_self", eps_self)):
+            if not (value > 0.0 and math.isfinite(value)):
+                raise ValueError(f"integrator.{key}: must be a finite number > 0, got {value}")
         if not (isinstance(passes, int) and passes >= 1):
             raise ValueError(f"integrator.passes: must be an integer >= 1, got {passes}")
         super().__init__(model, state)
         self.passes = passes
         R, N, D = model.R, model.N, model.dim
-        self.drag, self.eps = float(drag), float(eps) * model.b0
+        self.drag, self.eps, self.eps_self = float(drag), float(eps) * model.b0, float(eps_self) * model.b0
         self.increment = INCREMENT * model.b0 / model.u if dt is None else float(dt)
         terms = build_terms(model, state).values()
         _, self._internal_energy = compose(model, state, [t for t in terms if t.kind in ("elastic", "field")])
@@ -94,10 +97,11 @@ class IncrementalMinimisation(BackwardEuler):
         self.h.fill(self.increment)
         self.settle = settle
         self.settling = Settling(model, state, self._slipped)
-        self.creep = CREEP * self.eps                          # settle.py's slip per step
+        self.creep = CREEP * self.eps                          # settle.py's slip per step,
+        self.creep_self = CREEP * self.eps_self                # and between strings
         self.max_move = MAX_MOVE * 2.0 * model.sigma if model.terms.self_contact else math.inf
         self.has_pair_friction = model.terms.self_friction and model.terms.self_contact
-        self.pairs = (PairFriction(model, state, self.contact, self.xn, self.eps, SLIP_LENGTH * self.eps)
+        self.pairs = (PairFriction(model, state, self.contact, self.xn, self.eps_self, SLIP_LENGTH * self.eps_self)
                       if self.has_pair_friction else None)
 
     def default_dt(self) -> float:
@@ -413,8 +417,9 @@ class IncrementalMinimisation(BackwardEuler):
 
     @ti.func
     def _slipped(self, r, i) -> ti.i32:
-        """1 if bead i slipped by more than CREEP eps in the step from xn, on the substrate or
-        against another string: its friction above c / sqrt(1 + 1 / CREEP^2) (settle.py)."""
+        """1 if bead i slipped by more than CREEP eps in the step from xn on the substrate, or
+        CREEP eps_self against another string: its friction above c / sqrt(1 + 1 / CREEP^2)
+        (settle.py)."""
         d = self.state.x[r, i] - self.xn[r, i]
         d[1] = 0.0
         slipped = ti.cast(self.c[r, i] > 0.0 and d.norm() > self.creep, ti.i32)
@@ -505,7 +510,7 @@ class IncrementalMinimisation(BackwardEuler):
             v[r, i] = (x[r, i] - self.xn[r, i]) / dt
         if ti.static(self.settle):
             if ti.static(self.has_pair_friction):
-                self.pairs.mark(r, self.creep)
+                self.pairs.mark(r, self.creep_self)
             self.settling.after(r, self.xn)
         self.state.release(r, clamp_v)
         self.longest[r] = ti.max(self.longest[r], dt)

@@ -2,8 +2,8 @@
 
 A coil is laid in chain order, the tip first, and on a frictional floor the part laid long ago
 no longer moves. A bead that has stayed within SETTLE_MOVE of where it was for SETTLE_STEPS
-steps, slipping by less than CREEP eps (eps the friction's creep length) in each of them on the
-substrate and against another string, is asleep: held where it is, it exerts its forces on the
+steps, slipping by less than CREEP eps on the substrate and CREEP eps_self against another
+string in each of them (eps, eps_self the friction's creep lengths), is asleep: held where it is, it exerts its forces on the
 moving beads (bonds, bending and contacts that reach one) but has no Newton row, and its contacts
 with moving beads are one-sided terms in the chain's band, not Woodbury terms. Once every bead
 before it sleeps too, it joins the beads 0 .. n_rest - 1 (State.n_rest), which no loop of the

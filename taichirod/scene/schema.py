@@ -11,7 +11,7 @@ from typing import Annotated, Literal, Optional
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from ..integrators import CREEP_LENGTH, DEFAULT as DEFAULT_INTEGRATOR, INTEGRATORS
+from ..integrators import CREEP_LENGTH, SELF_CREEP_LENGTH, DEFAULT as DEFAULT_INTEGRATOR, INTEGRATORS
 
 POINT_FIELDS = ("velocity", "force", "contact", "friction", "curvature")
 """The point fields of a VTK frame (observers/vtk.py)."""
@@ -153,7 +153,10 @@ class Integrator(Strict):
                         "on the drag gamma; 1 the model's dynamics, 0 the quasi-static limit "
                         "(Q / drag is the effective Q) [-]")
     eps: float = Field(CREEP_LENGTH, gt=0, lt=1, description="incremental: the creep length that "
-                       "smooths static friction, a fraction of b0 [-]")
+                       "smooths static friction on the substrate, a fraction of b0 [-]")
+    eps_self: float = Field(SELF_CREEP_LENGTH, gt=0, lt=1, description="incremental: the creep "
+                            "length that smooths static friction between string and string "
+                            "(self_contact.mu), a fraction of b0 [-]")
     passes: int = Field(1, ge=1, le=16, description="incremental: minimisations per step "
                         "while the friction coefficients change (1: SM Eq. 9 one step late)")
     settle: bool = Field(True, description="incremental: the coil laid long ago rests out of "

@@ -23,7 +23,7 @@ import numpy as np
 
 from ..executor import run_tasks
 from ..files import replace_text
-from ..integrators import CREEP_LENGTH
+from ..integrators import CREEP_LENGTH, SELF_CREEP_LENGTH
 from ..model import B0_PAPER, Model, paper_model
 from ..observers.coiling import (COLUMNS as COILING_COLUMNS, LOOP_COLUMNS, CoilingObserver,
                                  coiling_rows)
@@ -200,7 +200,8 @@ def coiling_study(out_dir, heights=(1.0, 2.0, 3.0, 4.0, 6.0), L_over_Lg=(), fed:
     out.mkdir(parents=True, exist_ok=True)
     done = _finished_feeds(out, {"fed": fed, "samples": samples, "integrator": integrator, "dt": dt,
                                  "step": step, **({} if settle else {"settle": False}),
-                                 **({"creep_length": CREEP_LENGTH} if integrator == "incremental" else {}),
+                                 **({"creep_length": CREEP_LENGTH, "creep_length_self": SELF_CREEP_LENGTH}
+                                    if integrator == "incremental" else {}),
                                  **model_options})
     todo = [h for h in heights if h not in done]
     run = partial(feed_run, fed=fed, samples=samples, integrator=integrator, dt=dt, step=step,
