@@ -32,7 +32,7 @@ At 1e-5 instead of CREEP_LENGTH the thin string's stacked feed (the coiling stud
 thin_mu_self1_45, seed 1) needs 14,910 factorisations instead of 30,566 and 65 s of stepping
 instead of 160 s (side by side), and lays the same coil (R_C 1.2196 against 1.2183 L_g, its
 standard error 0.0066); over the eight draws of the feeder's noise 3 are steady either way and
-the fourth loop is 1.178 +- 0.025 against 1.181 +- 0.024 L_g. On a 24 L_g feed with pairs in
+the fourth loop is 1.178 +- 0.026 against 1.181 +- 0.024 L_g. On a 24 L_g feed with pairs in
 contact, settled and whole strings agree within 3.7e-4 L_g, and the whole string moves 1.6e-3
 L_g from eps_self = 1e-6 (tests/test_settle.py). The substrate's eps cannot follow: a bead that
 settling holds does not creep as the smoothed friction lets it (CREEP_LENGTH)."""
