@@ -3,8 +3,9 @@ H = 3 L_g (the study's string at 6 beads per L_g, k_ex b0^2 = 3 k_b, capsules of
 window (an observer) with the step control's counts (integrator_stats) at its end. Writes
 benchmarks/results/coil_feed_profile.json (the summary and one row per window: wall [s],
 accepted and rejected steps, Newton iterations, factorisations, Woodbury terms of the last
-Jacobian, beads at rest (the prefix n_rest, and all asleep), free beads), rewritten after each
-window while the feed runs (summary {"unfinished": true}), and prints the summary (README
+Jacobian and the most left out beyond its capacity so far (woodbury_dropped, added 2026-12-18),
+beads at rest (the prefix n_rest, and all asleep), free beads), rewritten after each window
+while the feed runs (summary {"unfinished": true}), and prints the summary (README
 "Coiling physics", Speed).
 
     python benchmarks/bench_coil_feed_profile.py [--fed 45] [--diameter 0.02] [--mu-self 1]
@@ -46,6 +47,7 @@ class WindowProfile(Observer):
         counts = it.counts.to_numpy()[0]
         self.windows.append({"wall_s": now - self.last, **{k.lower(): int(counts[Count[k]]) for k in COUNTS},
                              "woodbury_terms": int(it.contact.m.to_numpy()[0]),
+                             "woodbury_dropped": int(it.contact.dropped.to_numpy()[0]),
                              "n_rest": int(self.sim.state.n_rest.to_numpy()[0]),
                              "n_asleep": int((it.settling.still.to_numpy()[0, :int(snap.n_free[0])]
                                               >= SETTLE_STEPS).sum()),
