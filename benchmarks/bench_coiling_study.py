@@ -139,13 +139,12 @@ def main():
     p.add_argument("--out", default="runs/coiling_study", help="folder of the studies")
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="feeds at once")
     p.add_argument("--long", action="store_true", help="also the thin string to 90 L_g (LONG)")
-    p.add_argument("--set", nargs="*", choices=sorted({**SETS, **LONG}),
-                   help="run only these sets (no json, no plot)")
+    every = {**SETS, **LONG}
+    p.add_argument("--set", nargs="*", choices=sorted(every), help="run only these sets (no json, no plot)")
     args = p.parse_args()
     out = Path(args.out)
-    sets = {**SETS, **(LONG if args.long else {})}
-    if args.set:
-        sets = {name: {**SETS, **LONG}[name] for name in args.set}
+    sets = ({name: every[name] for name in args.set} if args.set
+            else {**SETS, **(LONG if args.long else {})})
     runs = {name: coiling_study(out / name, heights=heights, fed=fed, samples=SAMPLES,
                                 parallel={"jobs": args.jobs}, **options)
             for name, (options, heights, fed) in sets.items()}

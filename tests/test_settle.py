@@ -9,17 +9,20 @@ from taichirod.integrators.settle import AUDIT
 from taichirod.observers.coiling import CoilingObserver
 from taichirod.protocols import make_feed
 from taichirod.simulation import Simulation
-from taichirod.studies.coiling import STEP_OVER_LG, coil_model
+from taichirod.studies.coiling import STEP_OVER_LG, STUDY, coil_model
 
 
-def feed(settle, **options):
-    model = coil_model(fed=14.0, beads_per_Lg=4, Q=10.0, **options)
+def feed(settle, fed=14.0, H=2.0, beads_per_Lg=4, eps_self=SELF_CREEP_LENGTH, **options):
+    """A feed of fed L_g from H L_g (u = 1, Q = 10, 10 records): the final positions, the
+    integrator, the coiling observer and the model."""
+    model = coil_model(fed=fed, beads_per_Lg=beads_per_Lg, Q=10.0, **options)
     L_g = float(model.L_g[0])
     coil = CoilingObserver()
-    sim = Simulation(model, make_feed(model, 2.0 * L_g, model.L, samples=10), integrator="incremental",
-                     observers=[coil], integrator_options={"dt": STEP_OVER_LG * L_g, "settle": settle})
+    sim = Simulation(model, make_feed(model, H * L_g, model.L, samples=10), integrator="incremental",
+                     observers=[coil], integrator_options={"dt": STEP_OVER_LG * L_g, "settle": settle,
+                                                           "eps_self": eps_self})
     x = sim.run().x[0]
-    return x, sim.integrator.stats(), coil, model
+    return x, sim.integrator, coil, model
 
 
 @pytest.mark.slow
@@ -35,7 +38,8 @@ def test_settling_lays_the_string_that_solving_every_bead_lays(options):
     # the friction threshold, creeping below SETTLE_MOVE / SETTLE_STEPS a step, could rest), its
     # loops the same to 0.02 of a turn.
     x_ref, _, coil_ref, model = feed(False, **options)
-    x, stats, coil, _ = feed(True, **options)
+    x, integrator, coil, _ = feed(True, **options)
+    stats = integrator.stats()
     L_g = float(model.L_g[0])
     assert stats["slept"][0] > 0
     assert stats["audits"][0] >= stats["accepted"][0] // (AUDIT + 1)
@@ -52,19 +56,12 @@ def test_settling_and_the_self_creep_length_hold_with_friction_between_strings()
     # L_g of it (measured 3.3e-4 L_g at eps_self = 1e-6 b0, 3.7e-4 at the default 1e-5); and
     # the whole string at the default eps_self ends within the same 0.2% of L_g of the whole
     # string at 1e-6 (measured 1.6e-3 L_g), the smoothing's change of the model.
-    def stacked(settle, eps_self=SELF_CREEP_LENGTH):
-        model = coil_model(fed=24.0, beads_per_Lg=6, diameter_over_Lg=0.05, contact="segments",
-                           mu_self=1.0, k_ex_ratio=3.0)
-        dt = STEP_OVER_LG * float(model.L_g[0]) / model.u
-        sim = Simulation(model, make_feed(model, 3.0 * float(model.L_g[0]), model.L, samples=10),
-                         integrator="incremental", dt=dt,
-                         integrator_options={"dt": dt, "settle": settle, "eps_self": eps_self})
-        x = sim.run().x[0]
-        return x, sim.integrator.stats(), int(sim.integrator.pairs.m.to_numpy()[0]), float(model.L_g[0])
-
-    x_ref, _, pairs, L_g = stacked(False)
-    x, stats, _, _ = stacked(True)
-    x_fine, _, _, _ = stacked(False, eps_self=1e-6)
+    string = dict(fed=24.0, H=3.0, beads_per_Lg=6, diameter_over_Lg=0.05, contact="segments",
+                  mu_self=1.0, k_ex_ratio=STUDY["k_ex_ratio"])
+    x_ref, whole, _, model = feed(False, **string)
+    x, settled, _, _ = feed(True, **string)
+    x_fine, _, _, _ = feed(False, eps_self=1e-6, **string)
+    pairs, stats, L_g = int(whole.pairs.m.to_numpy()[0]), settled.stats(), float(model.L_g[0])
     assert pairs > 0 and stats["slept"][0] > 0
     assert np.abs(x - x_ref).max() < 2e-3 * L_g
     assert np.abs(x_ref - x_fine).max() < 2e-3 * L_g

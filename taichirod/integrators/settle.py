@@ -3,9 +3,10 @@
 A coil is laid in chain order, the tip first, and on a frictional floor the part laid long ago
 no longer moves. A bead that has stayed within SETTLE_MOVE of where it was for SETTLE_STEPS
 steps, slipping by less than CREEP eps on the substrate and CREEP eps_self against another
-string in each of them (eps, eps_self the friction's creep lengths), is asleep: held where it is, it exerts its forces on the
-moving beads (bonds, bending and contacts that reach one) but has no Newton row, and its contacts
-with moving beads are one-sided terms in the chain's band, not Woodbury terms. Once every bead
+string in each of them (eps, eps_self the friction's creep lengths), is asleep: held where it
+is, it exerts its forces on the moving beads (bonds, bending and contacts that reach one) but
+has no Newton row, and its contacts with moving beads are one-sided terms in the chain's band,
+not Woodbury terms. Once every bead
 before it sleeps too, it joins the beads 0 .. n_rest - 1 (State.n_rest), which no loop of the
 solver visits: a step then costs the moving part (the hanging string and the newest loops), not
 the whole coil. Every AUDIT steps one step is solved for the whole string; a resting bead that

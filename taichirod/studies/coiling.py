@@ -190,7 +190,7 @@ def coiling_study(out_dir, heights=(1.0, 2.0, 3.0, 4.0, 6.0), L_over_Lg=(), fed:
     steady coil of the loops as laid (steady_loops)), out_dir/coiling.png, and each run's own
     folder out_dir/feeds/H_<H/L_g>/ (observables.csv with the coiling columns, loops.csv, the
     VTK series) or out_dir/pushes/. coiling.csv is rewritten as each feed ends; a rerun with the
-    same parameters (out/study.json; the incremental solver's creep length among them) skips the
+    same parameters (out/study.json; the incremental solver's creep lengths among them) skips the
     finished feeds (one cut short runs again).
     settle: the incremental solver's settling (integrators/settle.py). parallel: executor
     options (executor.run_tasks), the feeds its tasks, one core each. Returns the rows.
