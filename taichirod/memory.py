@@ -4,9 +4,9 @@ not fit is refused in one line instead of swapping for minutes, filling the disk
 aborting inside VTK.
 
 BYTES_PER_BEAD was measured here (Taichi 1.7, CPU, float64): the growth of the resident memory
-from N = 2e3 to 2e5 beads, after compiling. The implicit solvers' contact Jacobian (the
-self-contact pairs' Woodbury terms) dominates where self-contact is on; the incremental solver
-shares the implicit one's fields (within 1%). The estimate adds MARGIN and the fixed cost of the
+from N = 2e3 to 2e5 beads, after compiling, less the implicit solvers' Woodbury store of the
+self-contact pairs (integrators/contact_jacobian.store_bytes, counted on its own: it dominates where
+self-contact is on); the incremental solver shares the implicit one's fields (within 1%). The estimate adds MARGIN and the fixed cost of the
 compiled kernels; observables and VTK frames are streamed to disk, not held.
 """
 from __future__ import annotations
@@ -15,10 +15,12 @@ import os
 import shutil
 from pathlib import Path
 
+from .integrators.contact_jacobian import store_bytes
+
 BYTES_PER_BEAD = {                  # (integrator, dim, self-contact) -> bytes per bead
     ("ab2", 2, False): 140, ("ab2", 2, True): 300, ("ab2", 3, False): 210, ("ab2", 3, True): 360,
-    ("implicit", 2, False): 410 + 176, ("implicit", 2, True): 10_200 + 176,
-    ("implicit", 3, False): 750 + 408, ("implicit", 3, True): 15_400 + 408,
+    ("implicit", 2, False): 410 + 176, ("implicit", 2, True): 600 + 176,
+    ("implicit", 3, False): 750 + 408, ("implicit", 3, True): 1_000 + 408,
 }                                   # (+ the kept band, implicit.J: (2 w + 1) D 8 bytes, counted)
 MARGIN = 1.25
 FIXED = 150e6                       # the runtime and the compiled kernels [bytes]
@@ -32,7 +34,8 @@ def estimate(model, integrator: str) -> float:
     """Bytes that a Simulation of ``model`` on ``integrator`` will hold."""
     family = "ab2" if integrator == "ab2" else "implicit"
     per_bead = BYTES_PER_BEAD[(family, model.dim, model.terms.self_contact)]
-    return FIXED + MARGIN * per_bead * model.N * model.R
+    store = store_bytes(model.N, model.dim) if family == "implicit" and model.terms.self_contact else 0
+    return FIXED + MARGIN * (per_bead * model.N + store) * model.R
 
 
 def available() -> float:

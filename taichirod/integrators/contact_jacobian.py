@@ -24,8 +24,21 @@ from ..forces.excluded_volume import pair_members
 PAIRS_PER_BEAD = 3
 """Capacity per bead: a bead of a coil touches ~2 others, of a dense pile up to 6 (3 pairs)."""
 
-MAX_PAIRS = 600
-"""Cap of the dense m x m system (its LU costs m^3 / 3: ~7e7 flops at the cap)."""
+MAX_PAIRS = 1500
+"""Cap of the dense m x m system (its LU costs m^3 / 3: ~1e9 flops at the cap). Only the steps that
+solve a whole pile (settling's audits) come near it: 600 overflowed at 66 L_g of a thin string's
+100 L_g feed, and its Newton iterations then failed (benchmarks/results/coil_solver_levers.md)."""
+
+
+def capacity(N: int) -> int:
+    """The Woodbury terms a chain of N beads can keep."""
+    return min(PAIRS_PER_BEAD * N, MAX_PAIRS)
+
+
+def store_bytes(N: int, dim: int) -> int:
+    """The bytes of one rod's Woodbury store: Z (m x N dim) and the LU S (m x m), float64."""
+    M = capacity(N)
+    return 8 * M * (N * dim + M)
 
 
 @ti.data_oriented
@@ -39,7 +52,7 @@ class ContactJacobian:
         self.geometry = term.geometry
         self.members, self.member = pair_members(model)
         self.moves = moves
-        self.capacity = min(PAIRS_PER_BEAD * N, MAX_PAIRS)
+        self.capacity = capacity(N)
         M = self.capacity
         self.p_i = ti.field(ti.i32, shape=(R, M))
         self.p_j = ti.field(ti.i32, shape=(R, M))
