@@ -10,13 +10,16 @@ Sets, each one coiling study in OUT/<name>/ (a rerun skips the feeds it finds th
 - thin, thinner, thick: the string with self-contact, capsules of d = L_g / 20 with mu_self = 0,
   0.2, 0.5 and 1 fed to 45 L_g (_45; with --long also 0 and 1 to 90 L_g, hours a feed), of
   d = L_g / 50 with mu_self = 1, and of d = L_g / 4 with mu_self = 0 and 0.5, all from H = 3 L_g
-  (the costly sets: 1-30 minutes a feed).
+  (the costly sets: 1-7 minutes a feed on 2026-12-21).
 All at 6 beads per L_g (but the resolution check), Q = 10, mu = 0.2, u dt = L_g / 160, 300
 records. The error bar of R_C is the root sum of squares of its standard error and of the
 changes with resolution, step, seed (and settling, at H = 3) at the nearest of H = 1, 3, 10, as
 the same fraction of R_C (Q is a parameter of the physics, the feed speed: its sets are their
 own curves). Writes benchmarks/results/coiling_study.json and
-renders/coiling_study.png, and prints the table (~3 h on two cores; a rerun reuses the finished feeds).
+renders/coiling_study.png (wall_s: this call's, on jobs workers, and the sum of the feeds' own; the
+feeds that a rerun reuses take none of the call's), and prints the table. The sets run on
+--jobs worker processes at once, one set a worker (its feeds one after another), the costliest
+first by the wall times of the last coiling_study.json; a rerun reuses the finished feeds.
 
     python benchmarks/bench_coiling_study.py [--out runs/coiling_study] [--jobs 2] [--long] [--set NAME ...]
 """
@@ -26,10 +29,13 @@ import argparse
 import csv
 import json
 import os
+import time
+from functools import partial
 from pathlib import Path
 
 import numpy as np
 
+from taichirod.executor import run_tasks
 from taichirod.studies.coiling import coil_model, coiling_study, feed_folder
 
 HERE = Path(__file__).parent
@@ -65,7 +71,25 @@ SETS = {
 }
 LONG = {f"thin_mu_self{mu:g}": (friction(THIN, mu), (3.0,), 90.0) for mu in (0.0, 1.0)}
 """--long: the thin string to 90 L_g (hours a feed: not finished here, README)."""
+EVERY = {**SETS, **LONG}
 SAMPLES = 300
+RESULT = HERE / "results" / "coiling_study.json"
+
+
+def run_set(out: Path, name: str) -> list[dict]:
+    """One set's coiling study in out/name, its feeds one after another in this process."""
+    options, heights, fed = EVERY[name]
+    return coiling_study(out / name, heights=heights, fed=fed, samples=SAMPLES, parallel={"jobs": 1}, **options)
+
+
+def costliest_first(names: list[str]) -> list[str]:
+    """names ordered by their wall time in the last RESULT (the sets it lacks first)."""
+    try:
+        last = json.loads(RESULT.read_text())["sets"]
+    except (OSError, ValueError, KeyError):
+        last = {}
+    cost = {name: sum(r["wall_s"] for r in last[name]["rows"]) if name in last else float("inf") for name in names}
+    return sorted(names, key=lambda name: -cost[name])
 
 
 def loops(out: Path, h: float) -> list[dict]:
@@ -137,17 +161,21 @@ def plot(runs: dict, bars: dict, out_dir: Path, path: Path) -> None:
 def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--out", default="runs/coiling_study", help="folder of the studies")
-    p.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="feeds at once")
+    p.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="sets at once")
     p.add_argument("--long", action="store_true", help="also the thin string to 90 L_g (LONG)")
-    every = {**SETS, **LONG}
-    p.add_argument("--set", nargs="*", choices=sorted(every), help="run only these sets (no json, no plot)")
+    p.add_argument("--set", nargs="*", choices=sorted(EVERY), help="run only these sets (no json, no plot)")
     args = p.parse_args()
     out = Path(args.out)
-    sets = ({name: every[name] for name in args.set} if args.set
+    sets = ({name: EVERY[name] for name in args.set} if args.set
             else {**SETS, **(LONG if args.long else {})})
-    runs = {name: coiling_study(out / name, heights=heights, fed=fed, samples=SAMPLES,
-                                parallel={"jobs": args.jobs}, **options)
-            for name, (options, heights, fed) in sets.items()}
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    order = costliest_first(list(sets))
+    results, _, _ = run_tasks(partial(run_set, out), [(name, (name,)) for name in order], jobs=args.jobs,
+                              marks=out / "attempts", progress=True)
+    wall = time.perf_counter() - t0
+    runs = {name: results[order.index(name)] for name in sets}
+    feeds_s = sum(r["wall_s"] for rows in runs.values() for r in rows)
     bars = {} if args.set else error_bars(runs)
     if not args.set:
         keep = ("H_over_Lg", "R_C_over_Lg", "R_C_err_over_Lg", "R_C_sd_over_Lg", "loops", "steady_loops",
@@ -155,7 +183,8 @@ def main():
         result = {"sets": {name: {"options": sets[name][0], "fed_over_Lg": sets[name][2],
                                   "rows": [{k: r[k] for k in keep} for r in rows]} for name, rows in runs.items()},
                   "R_C_error_over_Lg": {str(h): e for h, e in sorted(bars.items())}}
-        (HERE / "results" / "coiling_study.json").write_text(json.dumps(result, indent=1, default=float))
+        result["wall_s"] = {"call": wall, "jobs": args.jobs, "feeds": feeds_s}
+        RESULT.write_text(json.dumps(result, indent=1, default=float))
         plot(runs, bars, out, HERE.parent / "renders" / "coiling_study.png")
     for name, rows in runs.items():
         for r in rows:
@@ -164,6 +193,8 @@ def main():
                   + (f" +- {err:.4f}" if err is not None else "")
                   + f"  loops {r['loops']:2d}  steady from {r['fed_steady_over_Lg']:.1f} L_g  "
                   f"layers {r['layers']:.2f}  {r['pattern']}  (newest loop {r['R_over_Lg']:.3f})  {r['wall_s']:.0f} s")
+    print(f"{len(sets)} sets, {sum(len(rows) for rows in runs.values())} feeds in {wall:.0f} s on {args.jobs} "
+          f"worker{'s' * (args.jobs > 1)} (the feeds' own wall times: {feeds_s:.0f} s)")
 
 
 if __name__ == "__main__":
