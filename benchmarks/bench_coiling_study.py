@@ -76,9 +76,10 @@ SAMPLES = 300
 RESULT = HERE / "results" / "coiling_study.json"
 
 
-def run_set(out: Path, name: str) -> list[dict]:
-    """One set's coiling study in out/name, its feeds one after another in this process."""
-    options, heights, fed = EVERY[name]
+def run_set(sets: dict, out: Path, name: str) -> list[dict]:
+    """Set name's coiling study (sets: name -> (options, heights, fed)) in out/name, its feeds one
+    after another in this process."""
+    options, heights, fed = sets[name]
     return coiling_study(out / name, heights=heights, fed=fed, samples=SAMPLES, parallel={"jobs": 1}, **options)
 
 
@@ -171,7 +172,7 @@ def main():
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     order = costliest_first(list(sets))
-    results, _, _ = run_tasks(partial(run_set, out), [(name, (name,)) for name in order], jobs=args.jobs,
+    results, _, _ = run_tasks(partial(run_set, EVERY, out), [(name, (name,)) for name in order], jobs=args.jobs,
                               marks=out / "attempts", progress=True)
     wall = time.perf_counter() - t0
     runs = {name: results[order.index(name)] for name in sets}

@@ -69,19 +69,20 @@ def coil_model(fed: float = 20.0, L_g: float = 4.0, beads_per_Lg: int = 8, Q: fl
                mu: float = 0.2, mu_k_ratio: float = 0.8, dim: int = 3,
                k_ex_ratio: float = K_EX_RATIO, seed: int = 0, diameter_over_Lg: float = 0.0,
                noise_over_Lg: float = NOISE_OVER_LG, contact: str = "beads", mu_self: float = 0.0,
-               mu_k_self: float | None = None, self_contact: bool = True) -> Model:
+               mu_k_self: float | None = None, self_contact: bool = True,
+               EA_over_EI: float = EA_OVER_EI) -> Model:
     """A string of length fed L_g for a feed: L_g [2 b0], b0 = L_g / beads_per_Lg, the bending
-    stiffness from Q (EI = Q gamma' u L_g^3), EA = EA_OVER_EI EI / L_g^2, k_ex = k_ex_ratio k_b / b0^2,
+    stiffness from Q (EI = Q gamma' u L_g^3), EA = EA_over_EI EI / L_g^2, k_ex = k_ex_ratio k_b / b0^2,
     the noise delta_x = noise_over_Lg L_g; contact: "beads" or "segments", mu_self (mu_k_self,
     default mu_self): the friction between string and string; self_contact False: the loops
-    pass through each other (the laying without a pile). Every length scales with L_g:
-    R / L_g depends on Q, mu, beads_per_Lg and the ratios only."""
+    pass through each other (the laying without a pile); EA_over_EI: EA L_g^2 / EI. Every length
+    scales with L_g: R / L_g depends on Q, mu, beads_per_Lg and the ratios only."""
     b0 = L_g / beads_per_Lg
     N = int(round(fed * beads_per_Lg)) + 2
     gamma_per_length = 1.0 / B0_PAPER                   # paper_model holds the paper's drag per length
     EI = Q * gamma_per_length * L_g**3
     k_b = EI / B0_PAPER**2                              # paper_model's units: EI = k_b B0^2
-    k_st = EA_OVER_EI * EI / L_g**2                     # paper_model's EA
+    k_st = EA_over_EI * EI / L_g**2                     # paper_model's EA
     k_ex = k_ex_ratio * k_b * (B0_PAPER / b0) ** 3      # model k_ex b0^2 / k_b = k_ex_ratio
     return paper_model(N=N, length=(N - 2) * b0, dim=dim, mu=(mu,), mu_k_ratio=mu_k_ratio,
                        L_over_Lg=((N - 2) * b0 / L_g,), k_b=k_b, k_st=k_st, k_ex=k_ex, seed=seed,
