@@ -205,6 +205,16 @@ def test_the_feed_scene_is_the_studys_string():
     assert scene.mg == pytest.approx(study.mg, rel=1e-12)
 
 
+def test_the_strings_stretch_stiffness_is_its_option():
+    # EA = EA_over_EI EI / L_g^2 (coil_model): 10x EA_over_EI is 10x k_st, and nothing else changes
+    from taichirod.studies.coiling import EA_OVER_EI, STUDY, coil_model
+
+    soft, stiff = coil_model(fed=5.0, **STUDY), coil_model(fed=5.0, EA_over_EI=10 * EA_OVER_EI, **STUDY)
+    assert stiff.k_st == pytest.approx(10 * soft.k_st, rel=1e-12)
+    for key in ("N", "b0", "k_b", "k_ex", "L", "gamma", "mg"):
+        assert getattr(stiff, key) == pytest.approx(getattr(soft, key), rel=1e-12), key
+
+
 def laid(turns, radius, b0, rise=0.0, shrink=0.0, line=0):
     """A string laid from its tip on the substrate (beads of radius 0.125 at y = 0.125):
     `line` beads in a straight line, then `turns` loops of `radius` (minus `shrink` per loop),
