@@ -18,11 +18,9 @@ from __future__ import annotations
 import argparse
 import json
 import os
-from functools import partial
 from pathlib import Path
 
-from bench_coiling_study import LAYING, run_set
-from taichirod.executor import run_tasks
+from bench_coiling_study import LAYING, run_sets
 
 RESULT = Path(__file__).parent / "results" / "coil_high_H.json"
 SETS = {
@@ -39,16 +37,12 @@ def main():
     p.add_argument("--out", default="runs/coil_high_H", help="folder of the sets")
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="sets at once")
     args = p.parse_args()
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    names = list(SETS)
-    results, _, _ = run_tasks(partial(run_set, SETS, out), [(n, (n,)) for n in names], jobs=args.jobs,
-                              marks=out / "attempts", progress=True)
+    runs = run_sets(SETS, Path(args.out), args.jobs)
     keep = ("H_over_Lg", "R_C_over_Lg", "R_C_err_over_Lg", "steady_loops", "fed_steady_over_Lg", "pattern", "wall_s")
-    rows = {n: [{k: r[k] for k in keep} for r in rs] for n, rs in zip(names, results)}
+    rows = {n: [{k: r[k] for k in keep} for r in rs] for n, rs in runs.items()}
     RESULT.write_text(json.dumps({"sets": {n: {"options": SETS[n][0], "fed_over_Lg": SETS[n][2], "rows": rows[n]}
-                                           for n in names}}, indent=1, default=float))
-    for n in names:
+                                           for n in SETS}}, indent=1, default=float))
+    for n in SETS:
         for r in rows[n]:
             print(f"{n:18s} H/L_g {r['H_over_Lg']:4g}  R_C/L_g {r['R_C_over_Lg']:.4f} +- {r['R_C_err_over_Lg']:.4f}  "
                   f"{r['steady_loops']} steady loops from {r['fed_steady_over_Lg']:.1f} L_g  {r['pattern']}  {r['wall_s']:.0f} s")

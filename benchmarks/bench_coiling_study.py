@@ -83,6 +83,17 @@ def run_set(sets: dict, out: Path, name: str) -> list[dict]:
     return coiling_study(out / name, heights=heights, fed=fed, samples=SAMPLES, parallel={"jobs": 1}, **options)
 
 
+def run_sets(sets: dict, out: Path, jobs: int, order: list[str] | None = None) -> dict[str, list[dict]]:
+    """{name: rows} of every set of sets (name -> (options, heights, fed)), in out/name, the sets at
+    once on jobs worker processes, taken in order (default: that of sets)."""
+    order = order or list(sets)
+    out.mkdir(parents=True, exist_ok=True)
+    results, _, _ = run_tasks(partial(run_set, sets, out), [(name, (name,)) for name in order], jobs=jobs,
+                              marks=out / "attempts", progress=True)
+    done = dict(zip(order, results))
+    return {name: done[name] for name in sets}
+
+
 def costliest_first(names: list[str]) -> list[str]:
     """names ordered by their wall time in the last RESULT (the sets it lacks first)."""
     try:
@@ -169,13 +180,9 @@ def main():
     out = Path(args.out)
     sets = ({name: EVERY[name] for name in args.set} if args.set
             else {**SETS, **(LONG if args.long else {})})
-    out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    order = costliest_first(list(sets))
-    results, _, _ = run_tasks(partial(run_set, EVERY, out), [(name, (name,)) for name in order], jobs=args.jobs,
-                              marks=out / "attempts", progress=True)
+    runs = run_sets(sets, out, args.jobs, order=costliest_first(list(sets)))
     wall = time.perf_counter() - t0
-    runs = {name: results[order.index(name)] for name in sets}
     feeds_s = sum(r["wall_s"] for rows in runs.values() for r in rows)
     bars = {} if args.set else error_bars(runs)
     if not args.set:
@@ -183,8 +190,8 @@ def main():
                 "fed_steady_over_Lg", "layers", "pattern", "R_over_Lg", "wall_s", "steps")
         result = {"sets": {name: {"options": sets[name][0], "fed_over_Lg": sets[name][2],
                                   "rows": [{k: r[k] for k in keep} for r in rows]} for name, rows in runs.items()},
-                  "R_C_error_over_Lg": {str(h): e for h, e in sorted(bars.items())}}
-        result["wall_s"] = {"call": wall, "jobs": args.jobs, "feeds": feeds_s}
+                  "R_C_error_over_Lg": {str(h): e for h, e in sorted(bars.items())},
+                  "wall_s": {"call": wall, "jobs": args.jobs, "feeds": feeds_s}}
         RESULT.write_text(json.dumps(result, indent=1, default=float))
         plot(runs, bars, out, HERE.parent / "renders" / "coiling_study.png")
     for name, rows in runs.items():
