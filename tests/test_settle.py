@@ -12,13 +12,13 @@ from taichirod.simulation import Simulation
 from taichirod.studies.coiling import STEP_OVER_LG, STUDY, coil_model
 
 
-def feed(settle, fed=14.0, H=2.0, beads_per_Lg=4, eps_self=SELF_CREEP_LENGTH, **options):
-    """A feed of fed L_g from H L_g (u = 1, Q = 10, 10 records): the final positions, the
-    integrator, the coiling observer and the model."""
+def feed(settle, fed=14.0, H=2.0, beads_per_Lg=4, eps_self=SELF_CREEP_LENGTH, records=10, **options):
+    """A feed of fed L_g from H L_g (u = 1, Q = 10): the final positions, the integrator, the
+    coiling observer and the model."""
     model = coil_model(fed=fed, beads_per_Lg=beads_per_Lg, Q=10.0, **options)
     L_g = float(model.L_g[0])
     coil = CoilingObserver()
-    sim = Simulation(model, make_feed(model, H * L_g, model.L, samples=10), integrator="incremental",
+    sim = Simulation(model, make_feed(model, H * L_g, model.L, samples=records), integrator="incremental",
                      observers=[coil], integrator_options={"dt": STEP_OVER_LG * L_g, "settle": settle,
                                                            "eps_self": eps_self})
     x = sim.run().x[0]
@@ -31,20 +31,24 @@ def feed(settle, fed=14.0, H=2.0, beads_per_Lg=4, eps_self=SELF_CREEP_LENGTH, **
                          ids=["beads", "segments with friction"])
 def test_settling_lays_the_string_that_solving_every_bead_lays(options):
     # A 14 L_g feed from H = 2 L_g (a line laid, then the first loop begins): beads sleep
-    # (slept bead-steps > 0; measured: 1326 and 1306 in 2140 steps: the laid line is dragged
+    # (slept bead-steps > 0; measured: 1326 and 1235 in 2140 steps: the laid line is dragged
     # as the loop forms, its beads slip by more than CREEP eps and stay awake), an audit every
     # AUDIT steps, and every bead ends within 0.2% of L_g of where it ends with the whole string
-    # solved at every step (measured 7.7e-5 and 9.2e-5 L_g; 0.13 and 0.26 L_g while beads on
+    # solved at every step (measured 9.8e-5 and 9.4e-5 L_g; 0.13 and 0.26 L_g while beads on
     # the friction threshold, creeping below SETTLE_MOVE / SETTLE_STEPS a step, could rest), its
-    # loops the same to 0.02 of a turn.
+    # loops the same to 0.02 of a turn. The same with a record every step (~2140), which the
+    # whole string does not notice (1.2e-5 L_g from its 10 records) and the settled one did
+    # while a bead the line lifts off the floor could rest (0.225 L_g; 2.8e-3 L_g with 10
+    # records): measured 9.4e-5 L_g for the segments.
     x_ref, _, coil_ref, model = feed(False, **options)
-    x, integrator, coil, _ = feed(True, **options)
-    stats = integrator.stats()
     L_g = float(model.L_g[0])
-    assert stats["slept"][0] > 0
-    assert stats["audits"][0] >= stats["accepted"][0] // (AUDIT + 1)
-    assert np.abs(x - x_ref).max() < 2e-3 * L_g
-    assert coil.rows[-1]["n_loops"] == pytest.approx(coil_ref.rows[-1]["n_loops"], abs=0.02)
+    for records in (10, 2140):
+        x, integrator, coil, _ = feed(True, records=records, **options)
+        stats = integrator.stats()
+        assert stats["slept"][0] > 0
+        assert stats["audits"][0] >= stats["accepted"][0] // (AUDIT + 1)
+        assert np.abs(x - x_ref).max() < 2e-3 * L_g, records
+        assert coil.rows[-1]["n_loops"] == pytest.approx(coil_ref.rows[-1]["n_loops"], abs=0.02)
 
 
 @pytest.mark.slow

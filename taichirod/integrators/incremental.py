@@ -417,11 +417,10 @@ class IncrementalMinimisation(BackwardEuler):
 
     @ti.func
     def _slipped(self, r, i) -> ti.i32:
-        """1 if bead i slipped by more than CREEP eps in the step from xn on the substrate, or
-        CREEP eps_self against another string: its friction above c / sqrt(1 + 1 / CREEP^2)
-        (settle.py)."""
+        """1 if bead i moved by more than CREEP eps in the step from xn on the substrate (slid:
+        its friction above c / sqrt(1 + 1 / CREEP^2); or lifted, its normal force falling), or
+        slipped by more than CREEP eps_self against another string (settle.py)."""
         d = self.state.x[r, i] - self.xn[r, i]
-        d[1] = 0.0
         slipped = ti.cast(self.c[r, i] > 0.0 and d.norm() > self.creep, ti.i32)
         if ti.static(self.has_pair_friction):
             slipped |= self.pairs.slipped[r, i]

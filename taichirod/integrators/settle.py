@@ -2,14 +2,17 @@
 
 A coil is laid in chain order, the tip first, and on a frictional floor the part laid long ago
 no longer moves. A bead that has stayed within SETTLE_MOVE of where it was for SETTLE_STEPS
-steps, slipping by less than CREEP eps on the substrate and CREEP eps_self against another
-string in each of them (eps, eps_self the friction's creep lengths), is asleep: held where it
-is, it exerts its forces on the moving beads (bonds, bending and contacts that reach one) but
-has no Newton row, and its contacts with moving beads are one-sided terms in the chain's band,
-not Woodbury terms. Once every bead
-before it sleeps too, it joins the beads 0 .. n_rest - 1 (State.n_rest), which no loop of the
-solver visits: a step then costs the moving part (the hanging string and the newest loops), not
-the whole coil. Every AUDIT steps one step is solved for the whole string; a resting bead that
+steps, moving by less than CREEP eps on the substrate (sliding or lifting off it) and slipping
+by less than CREEP eps_self against another string in each of them (eps, eps_self the friction's
+creep lengths), is asleep: held where it is, it exerts its forces on the moving beads (bonds,
+bending and contacts that reach one) but has no Newton row, and its contacts with moving beads
+are one-sided terms in the chain's band, not Woodbury terms. A bead that the string lifts off the
+floor slowly (1e-5 b0 a step, well within SETTLE_MOVE over SETTLE_STEPS) is on its way to a
+slide, its normal force falling: held, it would keep its friction and start the slide up to
+AUDIT steps late, and the line then lays otherwise (tests/test_settle.py: 0.22 L_g off the
+string solved whole, before its lift counted). Once every bead before it sleeps too, it joins
+the beads 0 .. n_rest - 1 (State.n_rest), which no loop of the solver visits: a step then costs
+the moving part (the hanging string and the newest loops), not the whole coil. Every AUDIT steps one step is solved for the whole string; a resting bead that
 moves in it by more than SETTLE_MOVE, or slips, wakes: a loop that a new one pushes off the pile
 slides as it would have. Between audits a resting bead is held: what it would have done is a
 creep below CREEP eps a step, or a slide that starts up to AUDIT steps late. Checked against the
@@ -41,8 +44,9 @@ MOVING = 4
 @ti.data_oriented
 class Settling:
     def __init__(self, model, state, slipped):
-        """slipped: the solver's ti.func (r, bead) -> 1 if the bead slipped by more than CREEP
-        eps in the step just taken."""
+        """slipped: the solver's ti.func (r, bead) -> 1 if the bead moved on the substrate by
+        more than CREEP eps, or slipped against another string by more than CREEP eps_self, in
+        the step just taken."""
         R, N, D = model.R, model.N, model.dim
         self.model, self.state, self.slipped = model, state, slipped
         self.anchor = ti.field(ti.types.vector(D, ti.f64), shape=(R, N))  # where it was still from
