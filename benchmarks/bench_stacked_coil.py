@@ -18,20 +18,20 @@ Each set is one coiling study in OUT/<name>/ (a rerun skips the feeds it finds t
 benchmarks/results/stacked_coil.json and prints, per feed, what formed, R_C / L_g and the wall
 time, then R_C over the draws of the noise that formed a steady coil and its error bar
 (error_bar: their spread, R_C's standard error, the changes with resolution and step).
-~1-15 minutes a feed on one core.
+~1-15 minutes a feed on one core; the sets run at once on --jobs worker processes.
 
-    python benchmarks/bench_stacked_coil.py [--out runs/stacked_coil] [--set NAME ...] [--long]
+    python benchmarks/bench_stacked_coil.py [--out runs/stacked_coil] [--set NAME ...] [--long] [--jobs 2]
 """
 from __future__ import annotations
 
 import argparse
 import json
+import os
 from pathlib import Path
 
 import numpy as np
 
-from bench_coiling_study import SAMPLES, STEP, THIN, friction
-from taichirod.studies.coiling import coiling_study
+from bench_coiling_study import STEP, THIN, friction, run_sets
 
 HERE = Path(__file__).parent
 BASE = friction(THIN, 1.0)
@@ -71,11 +71,15 @@ def main():
     p.add_argument("--out", default="runs/stacked_coil", help="folder of the studies")
     p.add_argument("--set", nargs="*", choices=sorted(SETS), help="run only these sets (no summary)")
     p.add_argument("--long", action="store_true", help=f"a full run with {', '.join(LONG)} too (hours)")
+    p.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="sets at once")
     args = p.parse_args()
     out = Path(args.out)
     names = args.set or [n for n in SETS if args.long or n not in LONG]
-    rows = {name: coiling_study(out / name, **{"heights": (H,), "fed": FED, **SETS[name]},
-                                samples=SAMPLES, parallel={"jobs": 1})[0] for name in names}
+    tasks = {}
+    for name in names:
+        options = dict(SETS[name])
+        tasks[name] = (options, options.pop("heights", (H,)), options.pop("fed", FED))
+    rows = {name: found[0] for name, found in run_sets(tasks, out, args.jobs).items()}
     for name, r in rows.items():
         print(f"{name:6s} {r['pattern']:28s} loops {r['loops']:2d} steady {r['steady_loops']:2d} "
               f"from {r['fed_steady_over_Lg']:5.1f} L_g  R_C/L_g {r['R_C_over_Lg']:.4f} "
