@@ -98,3 +98,20 @@ def test_feed_lays_the_string_as_ab2_does(integrator, options, mu_k_ratio, tip):
     axis = lambda x: np.hypot(x[:, 0], x[:, 2])                       # noqa: E731 (random azimuth)
     np.testing.assert_allclose(axis(xi), axis(xa), atol=tip * model.b0)
     np.testing.assert_allclose(xi[:, 1], xa[:, 1], atol=0.1 * model.b0)
+
+
+@pytest.mark.xfail(strict=True, reason="known defect (README, protocol.samples): each record window "
+                   "is rounded to whole time quanta on its own, so the feed's length depends on the records")
+def test_the_feed_lasts_what_fed_length_asks_whatever_the_records():
+    # The feed lasts t_feed = (fed_length - fed_length(0)) / u (the docstring's fed_length(t)),
+    # so the run takes round(t_feed / dt) time quanta, however many records cut it into windows.
+    # Today 300 records of the study's 45 L_g feed round 23.78 quanta a window to 24: 7,200 quanta
+    # for 7,133 (+0.42 L_g fed).
+    model = coil_model(fed=45.0, beads_per_Lg=6)
+    L_g = float(model.L_g[0])
+    dt = L_g / 160.0 / model.u
+    for records in (10, 300):
+        feed = make_feed(model, 3.0 * L_g, model.L, samples=records)
+        sim = Simulation(model, feed, integrator="incremental", dt=dt, integrator_options={"dt": dt})
+        t_feed = (model.L - feed.fed_length_0) / model.u
+        assert sim.n_steps == round(t_feed / dt), records
