@@ -9,7 +9,7 @@ import pytest
 from taichirod.observers.base import Observer
 from taichirod.protocols import make_feed
 from taichirod.simulation import Simulation
-from taichirod.studies.coiling import coil_model
+from taichirod.studies.coiling import STEP_OVER_LG, coil_model
 
 
 class Trace(Observer):
@@ -109,7 +109,7 @@ def test_the_feed_lasts_what_fed_length_asks_whatever_the_records():
     # for 7,133 (+0.42 L_g fed).
     model = coil_model(fed=45.0, beads_per_Lg=6)
     L_g = float(model.L_g[0])
-    dt = L_g / 160.0 / model.u
+    dt = STEP_OVER_LG * L_g / model.u
     for records in (10, 300):
         feed = make_feed(model, 3.0 * L_g, model.L, samples=records)
         sim = Simulation(model, feed, integrator="incremental", dt=dt, integrator_options={"dt": dt})

@@ -12,11 +12,12 @@ slide, its normal force falling: held, it would keep its friction and start the 
 AUDIT steps late, and the line then lays otherwise (tests/test_settle.py: 0.22 L_g off the
 string solved whole, before its lift counted). Once every bead before it sleeps too, it joins
 the beads 0 .. n_rest - 1 (State.n_rest), which no loop of the solver visits: a step then costs
-the moving part (the hanging string and the newest loops), not the whole coil. Every AUDIT steps one step is solved for the whole string; a resting bead that
-moves in it by more than SETTLE_MOVE, or slips, wakes: a loop that a new one pushes off the pile
-slides as it would have. Between audits a resting bead is held: what it would have done is a
-creep below CREEP eps a step, or a slide that starts up to AUDIT steps late. Checked against the
-whole string solved at every step (tests/test_settle.py).
+the moving part (the hanging string and the newest loops), not the whole coil. Every AUDIT
+steps one step is solved for the whole string; a resting bead that moves in it by more than
+SETTLE_MOVE, or slips, wakes: a loop that a new one pushes off the pile slides as it would have.
+Between audits a resting bead is held: what it would have done is a creep below CREEP eps a
+step, or a slide that starts up to AUDIT steps late. Checked against the whole string solved at
+every step (tests/test_settle.py).
 """
 import taichi as ti
 
