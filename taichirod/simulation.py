@@ -45,6 +45,7 @@ class Simulation:
         self.observers = list(observers)
         self.chunk = chunk
         self.frame_steps = None if frame_every is None else max(1, int(round(frame_every / self.dt)))
+        self.quanta = segment_quanta(self.segments, self.dt)
         self._elastic = Probe(model, self.state, kind="elastic")
         self.compile_s = 0.0
         self.wall_s = 0.0
@@ -57,7 +58,7 @@ class Simulation:
 
     @property
     def n_steps(self) -> int:
-        return sum(int(round(s.duration / self.dt)) for s in self.segments)
+        return sum(self.quanta)
 
     def snapshot(self, leg: str, record: bool = True) -> Snapshot:
         """Evaluate forces at the current positions and copy the state to numpy."""
@@ -128,6 +129,14 @@ class Simulation:
         self.state.mu.from_numpy(mu)
 
 
+def segment_quanta(segments, dt: float) -> list[int]:
+    """The time quanta of each segment: segment i ends at round(T_i / dt), T_i the sum of the
+    durations up to it, so the whole protocol lasts its total duration to one quantum however
+    many segments cut it (rounding each segment on its own drifts by up to half a quantum each)."""
+    ends = np.rint(np.cumsum([s.duration for s in segments]) / dt).astype(int)
+    return np.diff(ends, prepend=0).tolist()
+
+
 class _Loop:
     """One pass of a Simulation through its segments from a position: windows of time quanta
     (at most ``chunk``, cut at the movie frames), and after each kernel launch the guard, the
@@ -173,7 +182,7 @@ class _Loop:
         for si, seg in enumerate(sim.segments):
             if si < pos.seg:
                 continue
-            self.si, self.n = si, int(round(seg.duration / sim.dt))    # time quanta to go in it
+            self.si, self.n = si, sim.quanta[si]                       # time quanta to go in it
             if si == pos.seg and pos.left is not None:
                 self.n = pos.left
             sim._pin(seg.pinned)

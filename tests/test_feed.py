@@ -46,11 +46,11 @@ def test_feed_grows_at_u_with_the_clamp_at_H(dim, integrator):
         np.testing.assert_array_equal(x[held][:, lateral], x0[held][:, lateral])  # on their line,
         assert np.all((x0[1:, lateral] >= 0.0) & (x0[1:, lateral] < model.delta_x))  # off it by
                                                                      # the noise
-        assert H - u * dt - 8 * u * sim.dt <= x[n_free, 1] < H + b0  # the clamp stays at H (to
-                                                                     # the segments' rounding)
+        assert H - u * dt - u * sim.dt <= x[n_free, 1] < H + b0      # the clamp stays at H (to
+                                                                     # a time quantum)
         assert np.all(v[held] == 0.0) and np.abs(v[:n_free]).max() > 0.0    # released beads are free
-    assert abs(trace.rows[-1][1] - model.L) <= 8 * u * sim.dt         # fed to the whole string,
-                                                                     # to the segments' rounding to dt
+    assert abs(trace.rows[-1][1] - model.L) <= 0.5 * u * sim.dt       # fed to the whole string,
+                                                                     # to half a time quantum
 
 
 def test_feed_rejects_a_bad_height_or_length():
@@ -100,13 +100,11 @@ def test_feed_lays_the_string_as_ab2_does(integrator, options, mu_k_ratio, tip):
     np.testing.assert_allclose(xi[:, 1], xa[:, 1], atol=0.1 * model.b0)
 
 
-@pytest.mark.xfail(strict=True, reason="known defect (README, protocol.samples): each record window "
-                   "is rounded to whole time quanta on its own, so the feed's length depends on the records")
 def test_the_feed_lasts_what_fed_length_asks_whatever_the_records():
     # The feed lasts t_feed = (fed_length - fed_length(0)) / u (the docstring's fed_length(t)),
-    # so the run takes round(t_feed / dt) time quanta, however many records cut it into windows.
-    # Today 300 records of the study's 45 L_g feed round 23.78 quanta a window to 24: 7,200 quanta
-    # for 7,133 (+0.42 L_g fed).
+    # so the run takes round(t_feed / dt) time quanta, however many records cut it into windows
+    # (300 records of this 45 L_g feed are 23.78 quanta each: rounded one by one they made 7,200
+    # quanta for 7,133, +0.42 L_g fed).
     model = coil_model(fed=45.0, beads_per_Lg=6)
     L_g = float(model.L_g[0])
     dt = STEP_OVER_LG * L_g / model.u
