@@ -48,7 +48,6 @@ RELAG = 0.1          # a change of c_i that asks for another pass, relative to c
 ESCAPE = 1e-2        # the largest move off a saddle, down its unstable mode [b0]
 RATE = 0.5           # kept factors are refreshed once a Newton step is not RATE of the last
 MAX_MOVE = 0.25      # the largest move of a bead in one Newton step, of the contact diameter 2 sigma
-OVERSHOOT = 0.5      # a Newton direction turned back on the last move by more than this is damped
 SLIP_LENGTH = (1.0 - SLID) / math.sqrt(1.0 - (1.0 - SLID) ** 2)   # |u| / eps where friction reaches (1 - SLID) c
 
 
@@ -290,13 +289,10 @@ class IncrementalMinimisation(BackwardEuler):
             for k in range(lo * D, n_free[r] * D):
                 slope -= self.g[r, k] * self.b[r, k]       # grad Phi . direction
                 step = ti.max(step, ti.abs(self.b[r, k]))
-            damp = 1.0
-            if it > 1:                                     # xo: the last iterate
-                damp = self._damping(r)
             for i in range(lo, n_free[r]):
                 self.xo[r, i] = x[r, i]
             if step <= STEP_TOL * b0 and self.shift[r] == 0.0:
-                self._move(r, damp)                        # small: take it as it is
+                self._move(r, 1.0)                         # small: take it as it is
                 if fresh or (last > 0.0 and step <= RATE * last):
                     done = 1                               # converged (kept factors: what is left
                 elif last > 0.0:                           # is below step RATE / (1 - RATE))
@@ -308,7 +304,7 @@ class IncrementalMinimisation(BackwardEuler):
                     it = MAX_NEWTON
                 phi = self._phi(r, dt)
             else:
-                found, alpha, phi = self._line_search(r, dt, phi, slope, ti.min(damp, self.max_move / step))
+                found, alpha, phi = self._line_search(r, dt, phi, slope, ti.min(1.0, self.max_move / step))
                 if found == 0:
                     if fresh == 0:
                         self.stale[r] = 1                  # kept factors gave no descent: refresh
@@ -324,28 +320,6 @@ class IncrementalMinimisation(BackwardEuler):
                     self.shift[r] = 0.0
         self.counts[r, Count.NEWTON] += it
         return done
-
-    @ti.func
-    def _damping(self, r) -> ti.f64:
-        """The Newton step's length: 1, or 1 / (1 + rho) where the new direction b turns back on
-        the last move x - xo, rho = -b . (x - xo) / |x - xo|^2 > OVERSHOOT: a 2-cycle, where the
-        Hessian holds less curvature than Phi has between the iterates (a kink of Phi's curvature,
-        as where a contact closes between them), so Newton overshoots by rho of its last move;
-        Aitken's limit of the cycle is x + b / (1 + rho). Undamped, a bead of a 100 L_g feed's
-        pile cycled vertically with rho = 0.97-0.98 (its Hessian ~half of Phi's curvature there),
-        and the step was halved after MAX_NEWTON iterations (benchmarks/results/coil_solver_levers.md)."""
-        x, n_free = ti.static(self.state.x, self.state.n_free)
-        D = ti.static(self.model.dim)
-        back, moved = 0.0, 0.0
-        for i in range(self.state.first(r), n_free[r]):
-            d = x[r, i] - self.xo[r, i]
-            for a in ti.static(range(D)):
-                back -= d[a] * self.b[r, i * D + a]
-                moved += d[a] * d[a]
-        damp = 1.0
-        if moved > 0.0 and back > OVERSHOOT * moved:
-            damp = 1.0 / (1.0 + back / moved)
-        return damp
 
     @ti.func
     def _escape(self, r, dt, phi) -> ti.i32:
