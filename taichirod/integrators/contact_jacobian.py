@@ -4,8 +4,10 @@ A pair in contact (beads i, j, or segments i, j: forces/excluded_volume.py) at d
 g < 2 sigma adds k_ex c c^T, c = grad g = v (x) delta / g, v = (1 - s) e_i + s e_{i+1}
 - (1 - t) e_j - t e_{j+1} its weights on its beads (s = t = 0 for beads), to dG/dx (the
 geometric part k_ex (g - 2 sigma) grad^2 g, small while the overlaps are, is left to the modified
-Newton iteration); the incremental solver's friction between string and string adds such
-rank-one terms too (integrators/pair_friction.py). A term whose moving beads lie within the
+Newton iteration; not small between nearly parallel capsules, whose closest points s, t slide
+~1000x the beads' motion: Newton then 2-cycles, benchmarks/results/coil_solver_levers.md section 9);
+the incremental solver's friction between string and string adds such rank-one terms too
+(integrators/pair_friction.py). A term whose moving beads lie within the
 chain's band (one side of the pair at rest or prescribed, or a pair close along the chain) goes
 into the band (BackwardEuler._pair_term); the others are kept here, u_p v_p^T with
 u_p = k P v_p, P keeping the rows that carry forces, and solved with the band's LU by the
