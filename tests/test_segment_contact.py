@@ -14,7 +14,7 @@ from scipy.optimize import minimize
 
 from helpers import Recorder, check_minus_gradient, probe
 from shapes import crumpled
-from taichirod.forces.capsules import REG, closest
+from taichirod.forces.capsules import REG, closest, closest_curvature
 from taichirod.model import paper_model
 from taichirod.observers.coiling import segment_distance
 from taichirod.state import State
@@ -76,6 +76,71 @@ def test_closest_points_are_the_regularised_minimum(rng):
         assert f * (1 - 1e-7) - 1e-14 <= out[k, 2] <= f * (1 + 1e-12) + 1e-14, k   # no lower point
         assert np.sqrt(out[k, 2]) >= exact[k] - 1e-12
         assert np.sqrt(out[k, 2]) - exact[k] <= l * l / (2 * max(exact[k], l)) + 1e-9, k
+
+
+
+@ti.kernel
+def _half_g2(a: ti.types.ndarray(), grad: ti.types.ndarray(), hess: ti.types.ndarray(), l2: ti.f64):
+    """grad (g^2 / 2) = v (x) delta (Danskin) and its Hessian v v^T (x) I - h1 w1 w1^T - h2 w2 w2^T
+    (capsules.closest_curvature), rows in the beads' order a0, a1, b0, b1."""
+    for k in range(a.shape[0]):
+        A0 = ti.Vector([a[k, 0, 0], a[k, 0, 1], a[k, 0, 2]])
+        A1 = ti.Vector([a[k, 1, 0], a[k, 1, 1], a[k, 1, 2]])
+        B0 = ti.Vector([a[k, 2, 0], a[k, 2, 1], a[k, 2, 2]])
+        B1 = ti.Vector([a[k, 3, 0], a[k, 3, 1], a[k, 3, 2]])
+        s, t, delta, _g2 = closest(A0, A1, B0, B1, l2)
+        w1, h1, w2, h2 = closest_curvature(A0, A1, B0, B1, s, t, delta, l2)
+        v = ti.Vector([1.0 - s, t - 1.0, s, -t])
+        order = ti.Vector([0, 2, 1, 3])            # member q -> bead a0, a1, b0, b1
+        for q in ti.static(range(4)):
+            for c in ti.static(range(3)):
+                grad[k, order[q] * 3 + c] = v[q] * delta[c]
+                for e in ti.static(range(4)):
+                    for d in ti.static(range(3)):
+                        hess[k, order[q] * 3 + c, order[e] * 3 + d] = (
+                            (v[q] * v[e] if c == d else 0.0)
+                            - h1 * w1[q, c] * w1[e, d] - h2 * w2[q, c] * w2[e, d])
+
+
+def test_closest_point_curvature_is_the_gradients_derivative(rng):
+    # The Hessian of g^2 / 2 with the closest points' share (the envelope theorem:
+    # grad^2 g^2 = grad^2_xx f - M H^-1 M^T) against central differences of its exact gradient
+    # v (x) delta, on generic, crossing and nearly parallel pairs, to 1e-6 of its largest entry.
+    # Without that share the nearly parallel pairs miss most of it (the Newton matrix of
+    # contact_jacobian.py did so before).
+    runtime_init()
+    segs = segment_pairs(rng)
+    l2 = (REG * 0.3) ** 2
+    n = len(segs)
+    grad, hess = np.zeros((n, 12)), np.zeros((n, 12, 12))
+    _half_g2(segs, grad, hess, l2)
+    st = np.zeros((n, 3))
+    _closest(segs, st, l2)
+    h = 1e-6
+    fd = np.zeros((n, 12, 12))
+    for col in range(12):
+        plus, minus = segs.copy(), segs.copy()
+        plus.reshape(n, 12)[:, col] += h
+        minus.reshape(n, 12)[:, col] -= h
+        gp, gm, H = np.zeros((n, 12)), np.zeros((n, 12)), np.zeros((n, 12, 12))
+        _half_g2(plus, gp, H, l2)
+        _half_g2(minus, gm, H, l2)
+        fd[:, :, col] = (gp - gm) / (2 * h)
+    inside = (st[:, :2] > 0) & (st[:, :2] < 1)
+    kinked = np.any(inside & (np.minimum(st[:, :2], 1 - st[:, :2]) < 1e-4), axis=1)   # about to reach an end
+    checked = 0
+    for k in range(n):
+        if kinked[k]:
+            continue
+        scale = np.abs(fd[k]).max()
+        assert np.abs(hess[k] - fd[k]).max() <= 1e-6 * scale, k
+        checked += 1
+    assert checked >= 40
+    for k in range(0, n, 4):                     # nearly parallel: v v^T (x) I alone is far off
+        if not kinked[k] and 0 < st[k, 0] < 1 and 0 < st[k, 1] < 1:
+            s_, t_ = st[k, :2]
+            v = np.array([1 - s_, s_, t_ - 1, -t_])
+            assert np.abs(np.kron(np.outer(v, v), np.eye(3)) - fd[k]).max() > 10 * np.abs(fd[k]).max() / 11, k
 
 
 def runtime_init():

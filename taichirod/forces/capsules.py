@@ -17,6 +17,11 @@ REG = 0.05
 most l^2 / (4 d) = 0.06% of d at contact."""
 
 
+def reg_squared(sigma: float) -> float:
+    """l^2 of a contact diameter d = 2 sigma."""
+    return (REG * 2.0 * sigma) ** 2
+
+
 @ti.func
 def closest(a0, a1, b0, b1, l2):
     """(s, t, delta, g^2) of the regularised closest points of [a0, a1] and [b0, b1] (l2 = l^2)."""
@@ -42,3 +47,33 @@ def closest(a0, a1, b0, b1, l2):
         s, t = s0, t0
     delta = r + s * A - t * B
     return s, t, delta, delta.norm_sqr() + l2 * ((s - 0.5) ** 2 + (t - 0.5) ** 2)
+
+
+@ti.func
+def closest_curvature(a0, a1, b0, b1, s, t, delta, l2):
+    """The closest points' share of the Hessian of g^2 (the envelope theorem: grad^2 g^2 =
+    grad^2_xx f - M H^-1 M^T at the minimiser, M = d grad_x f / d(s, t), H = grad^2_(s, t) f, over
+    the parameters inside (0, 1); one at the end of its range does not move). Returns
+    (w1, h1, w2, h2) with M H^-1 M^T / 2 = h1 w1 w1^T + h2 w2 w2^T (the LDL^T of H / 2 = [[aa, -c],
+    [-c, bb]]), w1, w2 4 x D in the beads' order a0, b0, a1, b1. With the bead weights v = (1 - s,
+    t - 1, s, -t), dv/ds = (-1, 0, 1, 0), dv/dt = (0, 1, 0, -1): row q of M_s / 2 is dv_q/ds delta
+    + v_q A, of M_t / 2 dv_q/dt delta - v_q B. Between nearly parallel segments h2 ~ 1 / (2 l^2):
+    the closest points slide far as the segments tilt."""
+    A, B = a1 - a0, b1 - b0
+    aa, bb, c = A.dot(A) + l2, B.dot(B) + l2, A.dot(B)
+    v = ti.Vector([1.0 - s, t - 1.0, s, -t])
+    dv_s = ti.Vector([-1.0, 0.0, 1.0, 0.0])
+    dv_t = ti.Vector([0.0, 1.0, 0.0, -1.0])
+    m_s = ti.Matrix.rows([dv_s[q] * delta + v[q] * A for q in ti.static(range(4))])
+    m_t = ti.Matrix.rows([dv_t[q] * delta - v[q] * B for q in ti.static(range(4))])
+    free_s, free_t = 0.0 < s < 1.0, 0.0 < t < 1.0
+    h1, h2 = 0.0, 0.0
+    w2 = m_t
+    if free_s and free_t:
+        h1, h2 = 1.0 / aa, aa / (aa * bb - c * c)
+        w2 = m_t + (c / aa) * m_s
+    elif free_s:
+        h1 = 1.0 / aa
+    elif free_t:
+        h2 = 1.0 / bb
+    return m_s, h1, w2, h2

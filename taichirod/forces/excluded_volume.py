@@ -9,7 +9,7 @@ are searched by all pairs, O(N^2) (also the reference in tests).
 """
 import taichi as ti
 
-from .capsules import REG, closest
+from .capsules import closest, reg_squared
 from .term import Term
 
 ALL_PAIRS_MAX_N = 12
@@ -31,7 +31,7 @@ def pair_geometry(model, state):
     q = (1 - t) x_j + t x_{j+1} (beads: s = t = 0, g = |x_i - x_j|); the energy's gradient
     on bead i is -k_ex (2 sigma - g) (1 - s) delta / g."""
     x, segments = state.x, model.segments
-    l2 = (REG * 2.0 * model.sigma) ** 2
+    l2 = reg_squared(model.sigma)
 
     @ti.func
     def geometry(r, i, j):

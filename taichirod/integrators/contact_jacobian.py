@@ -2,16 +2,17 @@
 
 A pair in contact (beads i, j, or segments i, j: forces/excluded_volume.py) at distance
 g < 2 sigma adds k_ex c c^T, c = grad g = v (x) delta / g, v = (1 - s) e_i + s e_{i+1}
-- (1 - t) e_j - t e_{j+1} its weights on its beads (s = t = 0 for beads), to dG/dx (the
-geometric part k_ex (g - 2 sigma) grad^2 g, small while the overlaps are, is left to the modified
-Newton iteration; not small between nearly parallel capsules, whose closest points s, t slide
-~1000x the beads' motion: Newton then 2-cycles, benchmarks/results/coil_solver_levers.md section 9);
-the incremental solver's friction between string and string adds such rank-one terms too
-(integrators/pair_friction.py). A term whose moving beads lie within the
-chain's band (one side of the pair at rest or prescribed, or a pair close along the chain) goes
-into the band (BackwardEuler._pair_term); the others are kept here, u_p v_p^T with
-u_p = k P v_p, P keeping the rows that carry forces, and solved with the band's LU by the
-Woodbury identity:
+- (1 - t) e_j - t e_{j+1} its weights on its beads (s = t = 0 for beads), to dG/dx. A segment
+pair adds the main part of the closest points' share of k_ex (g - 2 sigma) grad^2 g too (one
+more such term, ``curvature``), which is not small between nearly parallel capsules:
+their closest points s, t slide ~1000x the beads' motion, and without it Newton 2-cycled
+(benchmarks/results/coil_solver_levers.md section 9). The rest of the geometric part, of the
+size of the overlap, is left to the modified Newton iteration. The incremental solver's
+friction between string and string adds such rank-one terms too (integrators/pair_friction.py).
+A term whose moving beads lie within the chain's band (one side of the pair at rest or
+prescribed, or a pair close along the chain) goes into the band (BackwardEuler._pair_term); the
+others are kept here, u_p v_p^T with u_p = k P v_p (v_p stored bead by bead: ``column``), P
+keeping the rows that carry forces, and solved with the band's LU by the Woodbury identity:
 
     (A + U V^T)^-1 b = y - Z (I + V^T Z)^-1 V^T y,   y = A^-1 b,  Z = A^-1 U,
 
@@ -21,6 +22,7 @@ them, so a converged Newton iteration still solves the same step.
 """
 import taichi as ti
 
+from ..forces.capsules import closest_curvature, reg_squared
 from ..forces.excluded_volume import pair_members
 
 PAIRS_PER_BEAD = 3
@@ -30,6 +32,12 @@ MAX_PAIRS = 1500
 """Cap of the dense m x m system (its LU costs m^3 / 3: ~1e9 flops at the cap). Only the steps that
 solve a whole pile (settling's audits) come near it: 600 overflowed at 66 L_g of a thin string's
 100 L_g feed, and its Newton iterations then failed (benchmarks/results/coil_solver_levers.md)."""
+
+
+CURVATURE_MIN = 0.1
+"""A segment pair's closest-point term enters the Newton matrix once it is this fraction of the
+pair's normal term k_ex: between parallel segments it is ~2 / REG^2 = 800 k_ex times the overlap
+over d (h2 ~ 1 / (2 l^2), |w|^2 ~ 4 d^2), between crossing ones ~ the overlap over d."""
 
 
 def capacity(N: int) -> int:
@@ -53,14 +61,13 @@ class ContactJacobian:
         self.nl = term.pairs()
         self.geometry = term.geometry
         self.members, self.member = pair_members(model)
+        self.l2 = reg_squared(model.sigma)
         self.moves = moves
         self.capacity = capacity(N)
         M = self.capacity
         self.p_i = ti.field(ti.i32, shape=(R, M))
         self.p_j = ti.field(ti.i32, shape=(R, M))
-        self.p_s = ti.field(ti.f64, shape=(R, M))                     # segment parameters
-        self.p_t = ti.field(ti.f64, shape=(R, M))
-        self.n = ti.field(ti.types.vector(D, ti.f64), shape=(R, M))   # c of each term
+        self.col = ti.field(ti.types.vector(D, ti.f64), shape=(R, M, self.members))   # v_p on each bead
         self.k = ti.field(ti.f64, shape=(R, M))                        # its stiffness
         self.m = ti.field(ti.i32, shape=R)                             # terms in the matrix
         self.wanted = ti.field(ti.i32, shape=R)                        # terms offered to it
@@ -127,13 +134,40 @@ class ContactJacobian:
         return hit, g, delta, s, t
 
     @ti.func
-    def keep(self, r, i, j, s, t, c, k):
-        """Keep the term k (v (x) c)(v (x) c)^T of the pair (i, j) with parameters s, t."""
+    def column(self, i, j, s, t, c):
+        """v (x) c of the pair (i, j) with parameters s, t: members x D, row q on member q."""
+        out = ti.Matrix.zero(ti.f64, self.members, self.model.dim)
+        for q in ti.static(range(self.members)):
+            _, weight = self.member(i, j, s, t, q)
+            for a in ti.static(range(self.model.dim)):
+                out[q, a] = weight * c[a]
+        return out
+
+    @ti.func
+    def curvature(self, r, i, j, g, delta, s, t):
+        """(w, k): the Newton term k w w^T of a segment pair in contact for its closest points'
+        slide, k = k_ex (2 sigma - g) / g h2 (the h2 w2 w2^T of forces/capsules.closest_curvature,
+        both parameters inside (0, 1)), or k = 0 where that is below CURVATURE_MIN of the pair's
+        normal term k_ex c c^T (crossing segments): the other parts, of the size of the
+        overlap, are left to the modified Newton iteration."""
+        x = ti.static(self.state.x)
+        _w1, _h1, w, h = closest_curvature(x[r, i], x[r, i + 1], x[r, j], x[r, j + 1], s, t, delta, self.l2)
+        k = self.model.k_ex * (2.0 * self.model.sigma - g) / g * h
+        size = 0.0
+        for q in ti.static(range(self.members)):
+            size += w[q, :].norm_sqr()
+        if k * size < CURVATURE_MIN * self.model.k_ex:
+            k = 0.0
+        return w, k
+
+    @ti.func
+    def keep(self, r, i, j, col, k):
+        """Keep the term k col col^T of the pair (i, j) (col: members x D, as ``column``)."""
         m = self.m[r]
         if m < self.capacity:
-            self.p_i[r, m], self.p_j[r, m] = i, j
-            self.p_s[r, m], self.p_t[r, m] = s, t
-            self.n[r, m], self.k[r, m] = c, k
+            self.p_i[r, m], self.p_j[r, m], self.k[r, m] = i, j, k
+            for q in range(self.members):
+                self.col[r, m, q] = col[q, :]
             self.m[r] = m + 1
         self.wanted[r] += 1
         self.dropped[r] = ti.max(self.dropped[r], self.wanted[r] - self.capacity)
@@ -145,13 +179,13 @@ class ContactJacobian:
         D = ti.static(self.model.dim)
         for k in range(self.state.start(r) * D, self.state.extent(r) * D):
             b[r, k] = 0.0
-        i, j, s, t = self.p_i[r, p], self.p_j[r, p], self.p_s[r, p], self.p_t[r, p]
+        i, j = self.p_i[r, p], self.p_j[r, p]
         lo, hi = self.model.N, 0
-        for q in range(self.members):
-            bead, weight = self.member(i, j, s, t, q)
+        for q in ti.static(range(self.members)):
+            bead, _ = self.member(i, j, 0.0, 0.0, q)
             lo, hi = ti.min(lo, bead), ti.max(hi, bead + 1)
             for a in ti.static(range(D)):
-                b[r, bead * D + a] += self.k[r, p] * weight * self.n[r, p][a]
+                b[r, bead * D + a] += self.k[r, p] * self.col[r, p, q][a]
         return lo, hi
 
     @ti.func
@@ -163,12 +197,12 @@ class ContactJacobian:
     def _v_dot(self, r, p, y: ti.template(), q) -> ti.f64:
         """v_p . (row q of y)."""
         D = ti.static(self.model.dim)
-        i, j, s, t = self.p_i[r, p], self.p_j[r, p], self.p_s[r, p], self.p_t[r, p]
+        i, j = self.p_i[r, p], self.p_j[r, p]
         out = 0.0
-        for e in range(self.members):
-            bead, weight = self.member(i, j, s, t, e)
+        for e in ti.static(range(self.members)):
+            bead, _ = self.member(i, j, 0.0, 0.0, e)
             for a in ti.static(range(D)):
-                out += weight * self.n[r, p][a] * y[r, q, bead * D + a]
+                out += self.col[r, p, e][a] * y[r, q, bead * D + a]
         return out
 
     @ti.func

@@ -372,8 +372,12 @@ class BackwardEuler:
             for k in range(nl.n_pairs[r]):
                 hit, g, delta, s, t = self.contact.enter(r, k)
                 if hit:
-                    self._pair_term(r, nl.pair_i[r, k], nl.pair_j[r, k], s, t, delta / g,
-                                    self.model.k_ex)
+                    i, j = nl.pair_i[r, k], nl.pair_j[r, k]
+                    self._pair_term(r, i, j, self.contact.column(i, j, s, t, delta / g), self.model.k_ex)
+                    if ti.static(self.model.segments):
+                        w, k_w = self.contact.curvature(r, i, j, g, delta, s, t)
+                        if k_w > 0.0:
+                            self._pair_term(r, i, j, w, k_w)
             self._friction_terms(r)
         self._factor(r)
         if ti.static(self.has_contact):
@@ -390,29 +394,29 @@ class BackwardEuler:
         pass
 
     @ti.func
-    def _pair_term(self, r, i, j, s, t, c, k):
-        """Add k (v (x) c)(v (x) c)^T of the pair (i, j) (its weights v: contact_jacobian.py) to
-        the Newton matrix, on the rows that carry forces: into the band where its moving beads lie
+    def _pair_term(self, r, i, j, col, k):
+        """Add k col col^T of the pair (i, j) (col: members x D, contact_jacobian.column) to the
+        Newton matrix, on the rows that carry forces: into the band where its moving beads lie
         within the chain's reach of each other, else as a Woodbury term."""
-        D, w, reach = ti.static(self.model.dim, self.w, self.reach)
+        D, w, reach, members = ti.static(self.model.dim, self.w, self.reach, self.contact.members)
         lo, hi = self.model.N, -1
-        for q in range(self.contact.members):
-            bead, weight = self.contact.member(i, j, s, t, q)
-            if weight != 0.0 and self._moves(r, bead):
+        for q in range(members):
+            bead, _ = self.contact.member(i, j, 0.0, 0.0, q)
+            if col[q, :].norm_sqr() != 0.0 and self._moves(r, bead):
                 lo, hi = ti.min(lo, bead), ti.max(hi, bead)
         if hi - lo > reach:
-            self.contact.keep(r, i, j, s, t, c, k)
+            self.contact.keep(r, i, j, col, k)
         elif hi >= 0:
-            for q in range(self.contact.members):
-                row, wr = self.contact.member(i, j, s, t, q)
-                for e in range(self.contact.members):
-                    col, wc = self.contact.member(i, j, s, t, e)
-                    if self._moves(r, row) and self._moves(r, col):
+            for q in range(members):
+                row, _ = self.contact.member(i, j, 0.0, 0.0, q)
+                for e in range(members):
+                    c, _ = self.contact.member(i, j, 0.0, 0.0, e)
+                    if self._moves(r, row) and self._moves(r, c):
                         for a in ti.static(range(D)):
                             if self._free_row(r, row, a):
                                 for bb in ti.static(range(D)):
-                                    self.A[r, row * D + a, col * D + bb - (row * D + a) + w] += \
-                                        k * wr * wc * c[a] * c[bb]
+                                    self.A[r, row * D + a, c * D + bb - (row * D + a) + w] += \
+                                        k * col[q, a] * col[e, bb]
 
     @ti.func
     def _contacts_changed(self, r) -> ti.i32:

@@ -211,9 +211,9 @@ class IncrementalMinimisation(BackwardEuler):
             for p in range(pf.m[r]):
                 along, k_along, across, k_across = pf.curvature(r, p)
                 i, j, s, t = pf.p_i[r, p], pf.p_j[r, p], pf.p_s[r, p], pf.p_t[r, p]
-                self._pair_term(r, i, j, s, t, along, k_along)
+                self._pair_term(r, i, j, self.contact.column(i, j, s, t, along), k_along)
                 if ti.static(self.model.dim == 3):
-                    self._pair_term(r, i, j, s, t, across, k_across)
+                    self._pair_term(r, i, j, self.contact.column(i, j, s, t, across), k_across)
 
     @ti.func
     def _fresh(self, r, dt) -> ti.i32:
