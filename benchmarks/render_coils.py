@@ -3,7 +3,7 @@ folders of benchmarks/bench_coiling_study.py (RUNS/coiling_study) and bench_stac
 (RUNS/stacked_coil): the camera on the coil (from above and to the side, the clamp out of view),
 the tube at the string's contact radius, coloured by the friction mode (free, stick, slip).
 
-    python benchmarks/render_coils.py [--runs runs] [coil_steady] [coil_stacked] [coil_stacked_mu1]
+    python benchmarks/render_coils.py [--runs runs] [coil_steady] [coil_stacked] [coil_stacked_mu1] [coil_stacked_90]
 """
 import argparse
 from pathlib import Path
@@ -16,10 +16,13 @@ from taichirod.studies.coiling import coil_model, feed_folder
 
 HERE = Path(__file__).parent
 MOVIES = {"coil_steady": ("coiling_study/laying", 3.0, 0.05), "coil_stacked": ("stacked_coil/seed1", 3.0, 0.05),
-          "coil_stacked_mu1": ("stacked_coil/mu1_90", 3.0, 0.05)}
+          "coil_stacked_mu1": ("stacked_coil/mu1_90", 3.0, 0.05),
+          "coil_stacked_90": ("coiling_study/thin_mu_self1", 3.0, 0.05)}
 """movie -> (study folder under RUNS, H / L_g, d / L_g): the laying alone, the stacked coil of a
 thin string with friction between string and string (mu_self = 1, the feeder's noise of seed 1),
-and the same string's stack on a substrate of mu = 1 = mu_self (to 60 L_g, where it was stopped)."""
+the same string's stack on a substrate of mu = 1 = mu_self (to 60 L_g, where it was stopped), and
+the thin string with mu_self = 1 fed to 90 L_g (bench_coiling_study.py --long, seed 0), steady
+and stacked from 68 L_g."""
 
 
 def coil_camera(pvd: Path, L_g: float) -> dict:
