@@ -8,7 +8,7 @@ Sets, each one coiling study in OUT/<name>/ (a rerun skips the feeds it finds th
   the substrate's mu = 1; the slower feeds Q = 100
   (H = 0.5 .. 10) and 1000 (H = 1, 3, 10) towards the quasi-static limit;
 - thin, thinner, thick: the string with self-contact, capsules of d = L_g / 20 with mu_self = 0,
-  0.2, 0.5 and 1 fed to 45 L_g (_45; with --long also 0 and 1 to 90 L_g, hours a feed), of
+  0.2, 0.5 and 1 fed to 45 L_g (_45; with --long also 0 and 1 to 90 L_g: mu_self = 1 took 55 minutes on 2026-12-22), of
   d = L_g / 50 with mu_self = 1, and of d = L_g / 4 with mu_self = 0 and 0.5, all from H = 3 L_g
   (the costly sets: 1-7 minutes a feed on 2026-12-21).
 All at 6 beads per L_g (but the resolution check), Q = 10, mu = 0.2, u dt = L_g / 160, 300
@@ -70,7 +70,8 @@ SETS = {
     **{f"thick_mu_self{mu:g}": (friction(dict(THIN, diameter_over_Lg=0.25), mu), (3.0,), 45.0) for mu in (0.0, 0.5)},
 }
 LONG = {f"thin_mu_self{mu:g}": (friction(THIN, mu), (3.0,), 90.0) for mu in (0.0, 1.0)}
-"""--long: the thin string to 90 L_g (hours a feed: not finished here, README)."""
+"""--long: the thin string to 90 L_g (mu_self = 1: 55 minutes beside another run, a steady stacked
+coil, README; mu_self = 0 not rerun since the settle fix)."""
 EVERY = {**SETS, **LONG}
 SAMPLES = 300
 RESULT = HERE / "results" / "coiling_study.json"
