@@ -15,14 +15,17 @@ from taichirod.render import render_series
 from taichirod.studies.coiling import coil_model, feed_folder
 
 HERE = Path(__file__).parent
-MOVIES = {"coil_steady": ("coiling_study/laying", 3.0, 0.05), "coil_stacked": ("stacked_coil/seed1", 3.0, 0.05),
-          "coil_stacked_mu1": ("stacked_coil/mu1_90", 3.0, 0.05),
-          "coil_stacked_90": ("coiling_study/thin_mu_self1", 3.0, 0.05)}
-"""movie -> (study folder under RUNS, H / L_g, d / L_g): the laying alone, the stacked coil of a
+WINDOW = (480, 320)
+MOVIES = {"coil_steady": ("coiling_study/laying", 3.0, 0.05, WINDOW),
+          "coil_stacked": ("stacked_coil/seed1", 3.0, 0.05, WINDOW),
+          "coil_stacked_mu1": ("stacked_coil/mu1_90", 3.0, 0.05, WINDOW),
+          "coil_stacked_90": ("coiling_study/thin_mu_self1", 3.0, 0.05, (384, 256))}
+"""movie -> (study folder under RUNS, H / L_g, d / L_g, window): the laying alone, the stacked coil of a
 thin string with friction between string and string (mu_self = 1, the feeder's noise of seed 1),
 the same string's stack on a substrate of mu = 1 = mu_self (to 60 L_g, where it was stopped), and
 the thin string with mu_self = 1 fed to 90 L_g (bench_coiling_study.py --long, seed 0), steady
-and stacked from 68 L_g."""
+and stacked from 68 L_g (a smaller window: its 11 loops made a gif over 2 MB at 480 x 320, the
+limit of tests/test_render.py)."""
 
 
 def coil_camera(pvd: Path, L_g: float) -> dict:
@@ -46,11 +49,11 @@ def main():
         p.error(f"unknown movie: {', '.join(sorted(set(args.movies) - set(MOVIES)))}")
     L_g = float(coil_model(fed=1.0).L_g[0])
     for name in args.movies or MOVIES:
-        study, h, d = MOVIES[name]
+        study, h, d, window = MOVIES[name]
         pvd = feed_folder(Path(args.runs) / study, h) / "series.pvd"
         files = render_series(pvd, out_png=HERE.parent / "renders" / f"{name}.png",
                               movie=HERE.parent / "renders" / f"{name}.gif", field="friction",
-                              tube_radius=0.5 * d * L_g, window_size=(480, 320), fps=20,
+                              tube_radius=0.5 * d * L_g, window_size=window, fps=20,
                               camera=coil_camera(pvd, L_g), dim=3)
         print(", ".join(str(f) for f in files))
 
