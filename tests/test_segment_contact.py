@@ -31,13 +31,16 @@ def regularised(a0, a1, b0, b1, l2):
     return best.x[0], best.x[1], best.fun
 
 
+@ti.func
+def _point(a: ti.template(), k, e):
+    """Point e (a0, a1, b0, b1) of segment pair k of the (pairs, 4, 3) array a."""
+    return ti.Vector([a[k, e, 0], a[k, e, 1], a[k, e, 2]])
+
+
 @ti.kernel
 def _closest(a: ti.types.ndarray(), out: ti.types.ndarray(), l2: ti.f64):
     for k in range(a.shape[0]):
-        A0 = ti.Vector([a[k, 0, 0], a[k, 0, 1], a[k, 0, 2]])
-        A1 = ti.Vector([a[k, 1, 0], a[k, 1, 1], a[k, 1, 2]])
-        B0 = ti.Vector([a[k, 2, 0], a[k, 2, 1], a[k, 2, 2]])
-        B1 = ti.Vector([a[k, 3, 0], a[k, 3, 1], a[k, 3, 2]])
+        A0, A1, B0, B1 = _point(a, k, 0), _point(a, k, 1), _point(a, k, 2), _point(a, k, 3)
         s, t, _d, g2 = closest(A0, A1, B0, B1, l2)
         out[k, 0], out[k, 1], out[k, 2] = s, t, g2
 
@@ -84,10 +87,7 @@ def _half_g2(a: ti.types.ndarray(), grad: ti.types.ndarray(), hess: ti.types.nda
     """grad (g^2 / 2) = v (x) delta (Danskin) and its Hessian v v^T (x) I - h1 w1 w1^T - h2 w2 w2^T
     (capsules.closest_curvature), rows in the beads' order a0, a1, b0, b1."""
     for k in range(a.shape[0]):
-        A0 = ti.Vector([a[k, 0, 0], a[k, 0, 1], a[k, 0, 2]])
-        A1 = ti.Vector([a[k, 1, 0], a[k, 1, 1], a[k, 1, 2]])
-        B0 = ti.Vector([a[k, 2, 0], a[k, 2, 1], a[k, 2, 2]])
-        B1 = ti.Vector([a[k, 3, 0], a[k, 3, 1], a[k, 3, 2]])
+        A0, A1, B0, B1 = _point(a, k, 0), _point(a, k, 1), _point(a, k, 2), _point(a, k, 3)
         s, t, delta, _g2 = closest(A0, A1, B0, B1, l2)
         w1, h1, w2, h2 = closest_curvature(A0, A1, B0, B1, s, t, delta, l2)
         v = ti.Vector([1.0 - s, t - 1.0, s, -t])

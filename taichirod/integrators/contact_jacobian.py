@@ -80,12 +80,17 @@ class ContactJacobian:
         self.y = ti.field(ti.f64, shape=(R, 1, N * D))                 # a copy of b, for V^T b
 
     @ti.func
+    def bead(self, i, j, q):
+        """The q-th bead of the pair (i, j) (pair_members' order; it does not depend on s, t)."""
+        bead, _ = self.member(i, j, 0.0, 0.0, q)
+        return bead
+
+    @ti.func
     def moving(self, r, i, j) -> ti.i32:
         """1 if a bead of the pair (i, j) moves."""
         hit = 0
         for q in range(self.members):
-            bead, _ = self.member(i, j, 0.0, 0.0, q)
-            if self.moves(r, bead):
+            if self.moves(r, self.bead(i, j, q)):
                 hit = 1
         return hit
 
@@ -182,7 +187,7 @@ class ContactJacobian:
         i, j = self.p_i[r, p], self.p_j[r, p]
         lo, hi = self.model.N, 0
         for q in ti.static(range(self.members)):
-            bead, _ = self.member(i, j, 0.0, 0.0, q)
+            bead = self.bead(i, j, q)
             lo, hi = ti.min(lo, bead), ti.max(hi, bead + 1)
             for a in ti.static(range(D)):
                 b[r, bead * D + a] += self.k[r, p] * self.col[r, p, q][a]
@@ -200,7 +205,7 @@ class ContactJacobian:
         i, j = self.p_i[r, p], self.p_j[r, p]
         out = 0.0
         for e in ti.static(range(self.members)):
-            bead, _ = self.member(i, j, 0.0, 0.0, e)
+            bead = self.bead(i, j, e)
             for a in ti.static(range(D)):
                 out += self.col[r, p, e][a] * y[r, q, bead * D + a]
         return out

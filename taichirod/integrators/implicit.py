@@ -401,16 +401,16 @@ class BackwardEuler:
         D, w, reach, members = ti.static(self.model.dim, self.w, self.reach, self.contact.members)
         lo, hi = self.model.N, -1
         for q in range(members):
-            bead, _ = self.contact.member(i, j, 0.0, 0.0, q)
+            bead = self.contact.bead(i, j, q)
             if col[q, :].norm_sqr() != 0.0 and self._moves(r, bead):
                 lo, hi = ti.min(lo, bead), ti.max(hi, bead)
         if hi - lo > reach:
             self.contact.keep(r, i, j, col, k)
         elif hi >= 0:
             for q in range(members):
-                row, _ = self.contact.member(i, j, 0.0, 0.0, q)
+                row = self.contact.bead(i, j, q)
                 for e in range(members):
-                    c, _ = self.contact.member(i, j, 0.0, 0.0, e)
+                    c = self.contact.bead(i, j, e)
                     if self._moves(r, row) and self._moves(r, c):
                         for a in ti.static(range(D)):
                             if self._free_row(r, row, a):
