@@ -34,6 +34,12 @@ solve a whole pile (settling's audits) come near it: 600 overflowed at 66 L_g of
 100 L_g feed, and its Newton iterations then failed (benchmarks/results/coil_solver_levers.md)."""
 
 
+BLOCK = 16
+"""Pivots per panel of the blocked LU of S (factor). On an m = 550 LU here (Taichi's advanced
+optimisation off, as runtime.init sets it): 8 took 1.4x less time than one pivot at a time, 16
+1.5-2.1x, 32 1.65x; at m = 1200 16 took 2.65x less, 32 2.3x (benchmarks/results/
+coil_solver_levers.md section 11)."""
+
 CURVATURE_MIN = 0.1
 """A segment pair's closest-point term enters the Newton matrix once it is this fraction of the
 pair's normal term k_ex: between parallel segments it is ~2 / REG^2 = 800 k_ex times the overlap
@@ -212,38 +218,64 @@ class ContactJacobian:
 
     @ti.func
     def factor(self, r):
-        """S = I + V^T Z and its LU factors with partial pivoting, in place."""
+        """S = I + V^T Z and its LU factors with partial pivoting, in place, BLOCK pivots at a
+        time (the same pivots and factors as one at a time, to rounding): the panel's columns
+        first, then its rows of U, then one rank-BLOCK update of the rest (_update)."""
         m = self.m[r]
         for p in range(m):
             for q in range(m):
                 self.S[r, p, q] = self._v_dot(r, p, self.Z, q) + (1.0 if p == q else 0.0)
-        for k in range(m):
-            best, piv = ti.abs(self.S[r, k, k]), k
-            for i in range(k + 1, m):
-                if ti.abs(self.S[r, i, k]) > best:
-                    best, piv = ti.abs(self.S[r, i, k]), i
-            self.piv[r, k] = piv
-            if piv != k:
-                for j in range(m):
-                    self.S[r, k, j], self.S[r, piv, j] = self.S[r, piv, j], self.S[r, k, j]
-            for i in range(k + 1, m):
-                l = self.S[r, i, k] / self.S[r, k, k]
-                self.S[r, i, k] = l
-                self._eliminate(r, i, k, l, m)
+        for kb in range((m + BLOCK - 1) // BLOCK):
+            k0 = kb * BLOCK
+            k1 = ti.min(k0 + BLOCK, m)
+            for k in range(k0, k1):
+                self._pivot(r, k, m)
+                for i in range(k + 1, m):
+                    l = self.S[r, i, k] / self.S[r, k, k]
+                    self.S[r, i, k] = l
+                    for j in range(k + 1, k1):
+                        self.S[r, i, j] -= l * self.S[r, k, j]
+            for k in range(k0 + 1, k1):
+                for e in range(k0, k):
+                    l = self.S[r, k, e]
+                    for j in range(k1, m):
+                        self.S[r, k, j] -= l * self.S[r, e, j]
+            for i in range(k1, m):                          # none after the last (short) panel
+                self._update(r, i, k0, m)
 
     @ti.func
-    def _eliminate(self, r, i, k, l, m):
-        """Row i of S -= l row k, on the columns k + 1 .. m - 1: four columns at a time, each four
-        loaded before any is stored, which lets the compiler use vector instructions (4.5x the
-        plain loop on a 400 x 400 LU here, the same bits)."""
-        quads = (m - k - 1) // 4
+    def _pivot(self, r, k, m):
+        """Partial pivoting: swap row k with the row below it of the largest |S[., k]|."""
+        best, piv = ti.abs(self.S[r, k, k]), k
+        for i in range(k + 1, m):
+            if ti.abs(self.S[r, i, k]) > best:
+                best, piv = ti.abs(self.S[r, i, k]), i
+        self.piv[r, k] = piv
+        if piv != k:
+            for j in range(m):
+                self.S[r, k, j], self.S[r, piv, j] = self.S[r, piv, j], self.S[r, k, j]
+
+    @ti.func
+    def _update(self, r, i, k0, m):
+        """Row i of S -= its multipliers l_e (columns k0 + e) times rows k0 + e of U, e < BLOCK, on
+        the columns after the panel: four at a time, each S entry loaded and stored once for
+        4 BLOCK multiply-adds."""
+        k1 = k0 + BLOCK
+        ls = ti.Vector([self.S[r, i, k0 + e] for e in ti.static(range(BLOCK))])
+        quads = (m - k1) // 4
         for q in range(quads):
-            j = k + 1 + 4 * q
-            a = ti.Vector([self.S[r, i, j + e] - l * self.S[r, k, j + e] for e in ti.static(range(4))])
-            for e in ti.static(range(4)):
-                self.S[r, i, j + e] = a[e]
-        for j in range(k + 1 + 4 * quads, m):
-            self.S[r, i, j] -= l * self.S[r, k, j]
+            j = k1 + 4 * q
+            a = ti.Vector([self.S[r, i, j + c] for c in ti.static(range(4))])
+            for e in ti.static(range(BLOCK)):
+                for c in ti.static(range(4)):
+                    a[c] -= ls[e] * self.S[r, k0 + e, j + c]
+            for c in ti.static(range(4)):
+                self.S[r, i, j + c] = a[c]
+        for j in range(k1 + 4 * quads, m):
+            s = self.S[r, i, j]
+            for e in ti.static(range(BLOCK)):
+                s -= ls[e] * self.S[r, k0 + e, j]
+            self.S[r, i, j] = s
 
     @ti.func
     def correct(self, r, b: ti.template()):
