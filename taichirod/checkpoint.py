@@ -80,9 +80,9 @@ def size(sim) -> int:
 def save(out: Path, sim, position: Position, observers: dict, stamp: dict) -> Path:
     """Write DIR/checkpoint.npz of sim at position; observers: name -> its checkpoint() dict;
     stamp: what it belongs to (runner.stamp: the scene's digest, the versions)."""
-    st = sim.state
-    arrays = {f"field:{k}": f.to_numpy() for k, f in _fields(sim).items()}
-    meta = {"clock": {k: getattr(st, k) for k in CLOCK}, "position": asdict(position),
+    now = capture(sim)
+    arrays = {f"field:{k}": a for k, a in now.arrays.items()}
+    meta = {"clock": now.clock, "position": asdict(position),
             "observers": observers, "wall_s": sim.wall_s, "stamp": stamp}
     path = Path(out) / NAME
     tmp = path.with_name(path.name + ".tmp")
@@ -96,12 +96,18 @@ def save(out: Path, sim, position: Position, observers: dict, stamp: dict) -> Pa
 
 @dataclass
 class Saved:
-    """A loaded checkpoint."""
+    """A checkpoint, loaded (load) or taken in memory (capture)."""
     arrays: dict
     clock: dict
     position: Position
     observers: dict
     wall_s: float
+
+
+def capture(sim) -> Saved:
+    """sim's fields and clock now, in memory (restore puts them back)."""
+    return Saved({k: f.to_numpy() for k, f in _fields(sim).items()},
+                 {k: getattr(sim.state, k) for k in CLOCK}, Position(), {}, 0.0)
 
 
 def load(out: Path, stamp: dict) -> Saved:

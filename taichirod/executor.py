@@ -67,8 +67,9 @@ def default_jobs(rods: int | None = None) -> int:
     return 1 if rods is not None and rods <= SMALL_BATCH else cores()
 
 
-def _run(fn, task, marks: str | None):
-    """In a worker: count the attempt (a file per try under marks), run the task, free Taichi."""
+def _run(fn, task, marks: str | None, reset: bool = True):
+    """In a worker: count the attempt (a file per try under marks), run the task, free Taichi
+    (unless reset is False)."""
     from . import runtime
     if marks is not None:
         Path(marks).mkdir(parents=True, exist_ok=True)
@@ -76,20 +77,23 @@ def _run(fn, task, marks: str | None):
     try:
         return fn(*task[1])
     finally:
-        runtime.reset()
+        if reset:
+            runtime.reset()
 
 
 def run_tasks(fn, tasks: list[tuple[str, tuple]], executor: str = "local", jobs: int | None = None,
               scheduler: str | None = None, marks: Path | None = None, on_done=None,
-              store: Path | None = None, progress: bool = False):
+              store: Path | None = None, progress: bool = False, reset: bool = True):
     """Run fn(*args) for each (key, args) of tasks; on_done(key, result) as each ends (in this
     process). marks: a folder in which each attempt leaves a file, so that a task run twice
     (its worker died) is known. store: a folder in which each result is written (JSON,
     atomically) as its task ends, with the digest of its arguments, and from which a task of the
     same key and arguments is taken instead of run again (a study interrupted and started
     again). progress: a bar on stderr of the tasks done and the ETA, where they run on worker
-    processes (in this process, each simulation draws its own). Returns ([result per task],
-    [keys run more than once], [keys taken from the store])."""
+    processes (in this process, each simulation draws its own). reset False: where the tasks run
+    in this process, Taichi is freed after the last, not after each (tasks that share a
+    Simulation: studies/coiling.Feeds). Returns ([result per task], [keys run more than once],
+    [keys taken from the store])."""
     if executor not in EXECUTORS:
         raise ValueError(f"--executor: must be one of {EXECUTORS}, got {executor!r}")
     jobs = jobs or cores()
@@ -115,8 +119,13 @@ def run_tasks(fn, tasks: list[tuple[str, tuple]], executor: str = "local", jobs:
         if executor == "dask" and todo:
             _dask(fn, todo, jobs, scheduler, marks_s, done)
         elif in_process:
-            for task in todo:
-                done(task[0], _run(fn, task, marks_s))
+            try:
+                for task in todo:
+                    done(task[0], _run(fn, task, marks_s, reset))
+            finally:
+                if not reset:
+                    from . import runtime
+                    runtime.reset()
         else:
             _local(fn, todo, jobs, marks_s, done, results)
     finally:

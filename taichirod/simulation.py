@@ -26,29 +26,47 @@ class Simulation:
 
     def __init__(self, model: Model, protocol: Protocol | list[Segment], integrator: str = DEFAULT,
                  dt: float | None = None, observers=(), chunk: int = 200_000,
-                 frame_every: float | None = None, integrator_options: dict | None = None):
+                 frame_every: float | None = None, integrator_options: dict | None = None,
+                 reuse: bool = False):
         """protocol: a protocols.Protocol (its segments, first state and labels), or a plain
         list of segments run from the model's chain. frame_every: simulated time between movie
         frames (snapshots with record=False) handed to the observers besides the recorded
-        instants; None: no frames."""
+        instants; None: no frames. reuse: keep a copy of the fields as built, so that
+        ``restart`` can run another protocol without compiling the kernels again."""
         self.model = model
         self.state = State(model)
-        self.protocol = (protocol if isinstance(protocol, Protocol)
-                         else Protocol(tuple(protocol), f"{len(protocol)} segments"))
-        self.segments = list(self.protocol.segments)
-        self.protocol.start(self.state)
         self.integrator = make_integrator(integrator, model, self.state, **(integrator_options or {}))
         self.dt = self.integrator.default_dt() if dt is None else dt
         if self.dt > self.integrator.dt_max():
             raise ValueError(f"integrator.dt: must be <= {self.integrator.dt_max():.3g}, the "
                              f"stability bound of {integrator} for these stiffnesses, got {self.dt:.3g}")
-        self.observers = list(observers)
         self.chunk = chunk
         self.frame_steps = None if frame_every is None else max(1, int(round(frame_every / self.dt)))
-        self.quanta = segment_quanta(self.segments, self.dt)
         self._elastic = Probe(model, self.state, kind="elastic")
+        self._fresh = checkpoint.capture(self) if reuse else None
+        self._begin(protocol, observers)
+
+    def _begin(self, protocol: Protocol | list[Segment], observers) -> None:
+        """Take on protocol (its first state into the state) and observers, nothing run yet."""
+        self.protocol = (protocol if isinstance(protocol, Protocol)
+                         else Protocol(tuple(protocol), f"{len(protocol)} segments"))
+        self.segments = list(self.protocol.segments)
+        self.protocol.start(self.state)
+        self.observers = list(observers)
+        self.quanta = segment_quanta(self.segments, self.dt)
         self.compile_s = 0.0
         self.wall_s = 0.0
+
+    def restart(self, protocol: Protocol | list[Segment], observers=()) -> None:
+        """Make this a new run of another protocol of the same model (a feed from another
+        height, say): every field and the clock as the constructor left them, then the
+        protocol's first state. The compiled kernels are kept, so a sweep of protocols run
+        one after another compiles once (the same run as a new Simulation, bit for bit:
+        tests/test_feed.py). Needs reuse=True."""
+        if self._fresh is None:
+            raise ValueError("Simulation.restart: build the Simulation with reuse=True")
+        checkpoint.restore(self, self._fresh)
+        self._begin(protocol, observers)
 
     @property
     def fed_length(self) -> float:

@@ -113,3 +113,39 @@ def test_the_feed_lasts_what_fed_length_asks_whatever_the_records():
         sim = Simulation(model, feed, integrator="incremental", dt=dt, integrator_options={"dt": dt})
         t_feed = (model.L - feed.fed_length_0) / model.u
         assert sim.n_steps == round(t_feed / dt), records
+
+
+@pytest.mark.parametrize("options", [
+    dict(self_contact=False),                             # the coiling study's laying
+    pytest.param(dict(mu_self=0.5), marks=pytest.mark.slow)])   # with its contact store
+def test_a_restarted_simulation_runs_a_feed_bit_for_bit_as_a_new_one(options):
+    """Simulation.restart: a feed from H = 3 L_g run in a Simulation that first fed from H = 2 L_g
+    (its friction modes, settled beads, contact store and clock then all used) records the same
+    positions, to the bit, and the same solver counts as in a new Simulation. Without reuse=True,
+    restart is refused."""
+    from helpers import Recorder
+    model = coil_model(fed=6.0, beads_per_Lg=4, **options)
+    L_g = float(model.L_g[0])
+    dt = STEP_OVER_LG * L_g / model.u
+    options = {"dt": dt}
+
+    def feed(h):
+        return make_feed(model, h * L_g, model.L, samples=10)
+
+    fresh = Recorder(lambda snap: snap.x[0].copy())
+    new = Simulation(model, feed(3.0), integrator="incremental", dt=dt, observers=[fresh],
+                     integrator_options=options)
+    new.run()
+    with pytest.raises(ValueError, match="reuse=True"):
+        new.restart(feed(2.0))
+    first, again = Recorder(lambda snap: snap.x[0].copy()), Recorder(lambda snap: snap.x[0].copy())
+    sim = Simulation(model, feed(2.0), integrator="incremental", dt=dt, observers=[first],
+                     integrator_options=options, reuse=True)
+    sim.run()
+    assert not np.array_equal(first.rows[-1], fresh.rows[-1])
+    sim.restart(feed(3.0), [again])
+    sim.run()
+    assert len(again.rows) == len(fresh.rows) == 10
+    assert all(np.array_equal(a, b) for a, b in zip(again.rows, fresh.rows))
+    assert sim.integrator.stats() == new.integrator.stats()
+    assert sim.state.t == new.state.t and sim.state.steps == new.state.steps

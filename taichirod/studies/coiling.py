@@ -114,29 +114,49 @@ def _point_observers(point_dir) -> list:
             VTKObserver(point)]
 
 
+class Feeds:
+    """Feeds of one string, coil_model(fed, **model_options), from one height after another. dt:
+    the time step of ab2 / the quantum of implicit (default theirs); step: u dt / b0 of the
+    incremental solver (default u dt = STEP_OVER_LG L_g); settle: its beads at rest leave the
+    Newton system (integrators/settle.py). reuse: one Simulation restarted for each feed
+    (Simulation.restart), so that its kernels compile once (else one feed only)."""
+
+    def __init__(self, fed: float = 20.0, samples: int = 100, integrator: str = "incremental",
+                 dt: float | None = None, step: float | None = None, settle: bool = True,
+                 reuse: bool = False, **model_options):
+        self.model = coil_model(fed=fed, **model_options)
+        self.L_g = float(self.model.L_g[0])
+        self.fed, self.samples, self.integrator, self.reuse = fed, samples, integrator, reuse
+        self.dt, self.options = dt, None
+        if integrator == "incremental":
+            self.dt = (STEP_OVER_LG * self.L_g if step is None else step * self.model.b0) / self.model.u
+            self.options = {"dt": self.dt, "settle": settle}
+        self.sim = None
+
+    def run(self, H_over_Lg: float, progress: bool = False, point_dir=None) -> dict:
+        """The feed from H = H_over_Lg L_g to ``fed`` L_g: its steady coil (observers/coiling.py);
+        point_dir: a run folder for its records (_point_observers)."""
+        feed = make_feed(self.model, H_over_Lg * self.L_g, self.model.L, samples=self.samples)
+        coil = CoilingObserver()
+        observers = [coil, *_point_observers(point_dir)]
+        if self.sim is None:
+            self.sim = Simulation(self.model, feed, integrator=self.integrator, dt=self.dt,
+                                  observers=observers, integrator_options=self.options, reuse=self.reuse)
+        else:
+            self.sim.restart(feed, observers)
+        t0 = time.perf_counter()
+        self.sim.run(progress=progress)
+        if point_dir is not None:
+            write_csv(Path(point_dir) / "loops.csv", coil.loops[0], LOOP_COLUMNS)   # the loops as laid
+        return _row(coil, 0, "feed", H_over_Lg, self.fed, self.L_g, self.sim, time.perf_counter() - t0)
+
+
 def feed_run(H_over_Lg: float, fed: float = 20.0, samples: int = 100,
              integrator: str = "incremental", dt: float | None = None, step: float | None = None,
              settle: bool = True, progress: bool = False, point_dir=None, **model_options) -> dict:
-    """One feed from H = H_over_Lg L_g to ``fed`` L_g: its steady coil (observers/coiling.py).
-    dt: the time step of ab2 / the quantum of implicit (default theirs); step: u dt / b0 of
-    the incremental solver (default u dt = STEP_OVER_LG L_g); settle: its beads at rest leave
-    the Newton system (integrators/settle.py); point_dir: a run folder for its records
-    (_point_observers)."""
-    model = coil_model(fed=fed, **model_options)
-    L_g = float(model.L_g[0])
-    coil = CoilingObserver()
-    options = None
-    if integrator == "incremental":
-        dt = (STEP_OVER_LG * L_g if step is None else step * model.b0) / model.u
-        options = {"dt": dt, "settle": settle}
-    sim = Simulation(model, make_feed(model, H_over_Lg * L_g, model.L, samples=samples),
-                     integrator=integrator, dt=dt, observers=[coil, *_point_observers(point_dir)],
-                     integrator_options=options)
-    t0 = time.perf_counter()
-    sim.run(progress=progress)
-    if point_dir is not None:
-        write_csv(Path(point_dir) / "loops.csv", coil.loops[0], LOOP_COLUMNS)   # the loops as laid
-    return _row(coil, 0, "feed", H_over_Lg, fed, L_g, sim, time.perf_counter() - t0)
+    """One feed from H = H_over_Lg L_g to ``fed`` L_g (Feeds: the options)."""
+    return Feeds(fed, samples, integrator, dt, step, settle, **model_options).run(
+        H_over_Lg, progress=progress, point_dir=point_dir)
 
 
 def push_run(L_over_Lg, N: int = 100, eps_y: float = 0.15, mu: float = 0.2,
@@ -194,7 +214,9 @@ def coiling_study(out_dir, heights=(1.0, 2.0, 3.0, 4.0, 6.0), L_over_Lg=(), fed:
     same parameters (out/study.json; the incremental solver's creep lengths among them) skips the
     finished feeds (one cut short runs again).
     settle: the incremental solver's settling (integrators/settle.py). parallel: executor
-    options (executor.run_tasks), the feeds its tasks, one core each. Returns the rows.
+    options (executor.run_tasks), the feeds its tasks, one core each; in this process (jobs 1)
+    the feeds share one Simulation, restarted for each, so its kernels compile once. Returns
+    the rows.
     """
     model_options = {**STUDY, **model_options}
     out = Path(out_dir)
@@ -205,8 +227,14 @@ def coiling_study(out_dir, heights=(1.0, 2.0, 3.0, 4.0, 6.0), L_over_Lg=(), fed:
                                     if integrator == "incremental" else {}),
                                  **model_options})
     todo = [h for h in heights if h not in done]
-    run = partial(feed_run, fed=fed, samples=samples, integrator=integrator, dt=dt, step=step,
-                  settle=settle, **model_options)
+    parallel = parallel or {"jobs": 1}
+    many = parallel.get("jobs") != 1
+    shared = not many and parallel.get("executor", "local") == "local" and len(todo) > 1
+    if shared:                                      # in this process: one Simulation restarted
+        run = Feeds(fed, samples, integrator, dt, step, settle, reuse=True, **model_options).run
+    else:                                           # a new one per feed (a worker's task)
+        run = partial(feed_run, fed=fed, samples=samples, integrator=integrator, dt=dt, step=step,
+                      settle=settle, **model_options)
 
     def finished(row):                                   # each feed is on disk once it ends
         done[row["H_over_Lg"]] = row
@@ -214,8 +242,6 @@ def coiling_study(out_dir, heights=(1.0, 2.0, 3.0, 4.0, 6.0), L_over_Lg=(), fed:
 
     tasks = [(f"H_{h:g}", (h,)) for h in todo]
     keys = dict(zip((k for k, _ in tasks), todo))
-    parallel = parallel or {"jobs": 1}              # in this process: Taichi is reset after each
-    many = parallel.get("jobs") != 1                # feed too (the next compiles 2.5x faster)
 
     def ended(key, row):
         finished(row)
@@ -223,7 +249,7 @@ def coiling_study(out_dir, heights=(1.0, 2.0, 3.0, 4.0, 6.0), L_over_Lg=(), fed:
             print(f"feed from H/L_g = {keys[key]:g} done", file=sys.stderr, flush=True)
 
     _, rerun, _ = run_tasks(partial(_feed_task, partial(run, progress=progress and not many), out),
-                            tasks, marks=out / "attempts", on_done=ended, **parallel)
+                            tasks, marks=out / "attempts", on_done=ended, reset=not shared, **parallel)
     shutil.rmtree(out / "attempts", ignore_errors=True)
     if rerun:
         print(f"run again after a worker died: {', '.join(rerun)}", file=sys.stderr, flush=True)
