@@ -5,8 +5,8 @@ aborting inside VTK.
 
 BYTES_PER_BEAD was measured here (Taichi 1.7, CPU, float64): the growth of the resident memory
 from N = 2e3 to 2e5 beads, after compiling, less the implicit solvers' Woodbury store of the
-self-contact pairs (integrators/contact_jacobian.store_bytes, counted on its own: it dominates
-where self-contact is on); the incremental solver shares the implicit one's fields (within 1%).
+self-contact pairs and the band they widen (integrators/contact_jacobian.store_bytes, counted on
+its own: it dominates where self-contact is on); the incremental solver shares the implicit one's fields (within 1%).
 The estimate adds MARGIN and the fixed cost of the compiled kernels; observables and VTK frames
 are streamed to disk, not held.
 """

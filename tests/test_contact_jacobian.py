@@ -59,3 +59,70 @@ def test_woodbury_correction_is_the_dense_capacitance_solve(m, rng):
     assert np.abs(got - expected).max() < 1e-9 * np.abs(expected).max()
     if m > 5:
         assert (contact.piv.to_numpy()[0, :m] != np.arange(m)).any()   # it did pivot
+
+
+@ti.kernel
+def _assemble(be: ti.template(), pi: ti.types.ndarray(), pj: ti.types.ndarray(),
+              cols: ti.types.ndarray(), ks: ti.types.ndarray(), diag: ti.f64):
+    for _ in range(1):                                  # one serial pass
+        be._band_start(0, diag)
+        be.contact.begin(0)
+        for p in range(pi.shape[0]):
+            col = ti.Matrix.zero(ti.f64, 4, 3)
+            for q in ti.static(range(4)):
+                for a in ti.static(range(3)):
+                    col[q, a] = cols[p, q, a]
+            be._pair_term(0, pi[p], pj[p], col, ks[p])
+        be._factor_matrix(0)                            # (its Woodbury columns use b)
+
+
+@ti.kernel
+def _solve(be: ti.template()):
+    for _ in range(1):
+        be._solve(0)
+
+
+def test_envelope_and_woodbury_solve_the_assembled_matrix(rng, monkeypatch):
+    """The Newton matrix diag I + sum_p k_p v_p v_p^T (SM Eq. 4's pair terms, v_p on the
+    segment pair's four beads) solved by the band's envelope LU (pairs within NEAR beads along
+    the chain, implicit._pair_term and _factor) and the Woodbury identity (the others) equals numpy's dense
+    solve; twice in the same fields with other pairs, so that fill left by the first
+    factorisation outside the second's envelope would show."""
+    from taichirod.integrators import contact_jacobian
+    monkeypatch.setattr(contact_jacobian, "NEAR", 10)
+    N, D, diag = 40, 3, 3.0
+    model = paper_model(N=N, dim=D, contact="segments", diameter=0.125)
+    state = State(model)
+    x = np.zeros((1, N, D))
+    x[0, :, 0] = np.arange(N) * model.b0
+    state.set_positions(x)
+    be = make_integrator("implicit", model, state)
+    assert be.near == 10 and be.W == D * 11 - 1
+    moving = N - 2                                      # the clamp pair is prescribed
+    for draw in range(2):
+        m = 30
+        i = rng.integers(0, moving - 1, size=m)
+        j = rng.integers(0, moving - 1, size=m)
+        keep = np.abs(i - j) >= 2
+        i, j = i[keep].astype(np.int32), j[keep].astype(np.int32)
+        cols = rng.standard_normal((len(i), 4, D))
+        ks = rng.uniform(0.5, 2.0, size=len(i))
+        b = np.zeros(N * D)
+        b[:moving * D] = rng.standard_normal(moving * D)
+        _assemble(be, i, j, cols, ks, diag)
+        be.b.from_numpy(b[None])
+        _solve(be)
+        A = diag * np.eye(N * D)
+        A[moving * D:, moving * D:] = np.eye(2 * D)
+        for p in range(len(i)):
+            v = np.zeros(N * D)
+            for q, bead in enumerate((i[p], j[p], i[p] + 1, j[p] + 1)):
+                v[bead * D:(bead + 1) * D] += cols[p, q]
+            A += ks[p] * np.outer(v, v)
+        expected = np.linalg.solve(A, b)
+        got = be.b.to_numpy()[0]
+        assert np.abs(got - expected).max() < 1e-9 * np.abs(expected).max()
+        far = np.abs(i - j) + 1 > 10
+        assert be.contact.m.to_numpy()[0] == far.sum() > 0       # the far pairs: Woodbury terms
+        lo = be.env_lo.to_numpy()[0, :moving * D]
+        assert (lo < np.arange(moving * D) - be.w).any()         # the near ones: the envelope

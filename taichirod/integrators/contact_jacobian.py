@@ -9,9 +9,10 @@ their closest points s, t slide ~1000x the beads' motion, and without it Newton 
 (benchmarks/results/coil_solver_levers.md section 9). The rest of the geometric part, of the
 size of the overlap, is left to the modified Newton iteration. The incremental solver's
 friction between string and string adds such rank-one terms too (integrators/pair_friction.py).
-A term whose moving beads lie within the chain's band (one side of the pair at rest or
-prescribed, or a pair close along the chain) goes into the band (BackwardEuler._pair_term); the
-others are kept here, u_p v_p^T with u_p = k P v_p (v_p stored bead by bead: ``column``), P
+A term whose moving beads lie within NEAR beads of each other along the chain (one side of the
+pair at rest or prescribed, or a pair close along the chain: the loop below in a coil) goes into
+the band, which is stored that wide where the model has self-contact and factored within its
+envelope (BackwardEuler._pair_term, _factor); the others are kept here, u_p v_p^T with u_p = k P v_p (v_p stored bead by bead: ``column``), P
 keeping the rows that carry forces, and solved with the band's LU by the Woodbury identity:
 
     (A + U V^T)^-1 b = y - Z (I + V^T Z)^-1 V^T y,   y = A^-1 b,  Z = A^-1 U,
@@ -34,6 +35,18 @@ solve a whole pile (settling's audits) come near it: 600 overflowed at 66 L_g of
 100 L_g feed, and its Newton iterations then failed (benchmarks/results/coil_solver_levers.md)."""
 
 
+NEAR = 64
+"""Beads along the chain within which a pair's term goes into the band (implicit._pair_term): a
+loop of the coiling study's coils is 40-50 beads, so the pile's pairs, each with the loop below,
+are band terms, factored in the envelope at ~ their distance times the chain's band; the
+Woodbury store keeps the farther ones (benchmarks/results/coil_solver_levers.md section 12)."""
+
+
+def near(N: int) -> int:
+    """The band's reach for self-contact pairs in a chain of N beads."""
+    return min(NEAR, N - 1)
+
+
 BLOCK = 16
 """Pivots per panel of the blocked LU of S (factor). On an m = 550 LU here (Taichi's advanced
 optimisation off, as runtime.init sets it): 8 took 1.4x less time than one pivot at a time, 16
@@ -52,9 +65,10 @@ def capacity(N: int) -> int:
 
 
 def store_bytes(N: int, dim: int) -> int:
-    """The bytes of one rod's Woodbury store: Z (m x N dim) and the LU S (m x m), float64."""
+    """The bytes of one rod's Woodbury store, Z (m x N dim) and the LU S (m x m), and of the band
+    widened to NEAR beads (its envelope's bounds included), float64."""
     M = capacity(N)
-    return 8 * M * (N * dim + M)
+    return 8 * M * (N * dim + M) + 8 * N * dim * (2 * dim * near(N) + 1)
 
 
 @ti.data_oriented

@@ -2,9 +2,11 @@
 
 gamma (r_{n+1} - r_n) / dt = F(r_{n+1}), solved by (modified) Newton on the banded Jacobian:
 stretch and bend enter it by coloured finite differences (a bead's force depends on beads
-i-2..i+2, so beads five apart are perturbed together), the LJ wall analytically, and the
-self-contact pairs, far off the band, as rank-one terms by the Woodbury identity
-(contact_jacobian.py). The chain's band is kept between solves (KEEP, _reform: CVODE's simplified
+i-2..i+2, so beads five apart are perturbed together), the LJ wall analytically, the
+self-contact pairs within contact_jacobian.NEAR beads along the chain into the band too (it is stored NEAR beads
+wide where the model has self-contact, and factored within its envelope: each row from its first
+nonzero, where the LU's fill stays, George & Liu 1981, ch. 4), the pairs farther apart as
+rank-one terms by the Woodbury identity (contact_jacobian.py). The chain's band is kept between solves (KEEP, _reform: CVODE's simplified
 Newton), the rest of the matrix is formed anew at each. Friction (SM Eq. 9) is an active set at the new state: a
 stuck bead keeps its in-plane position while |T~| <= mu N, a slipping one feels
 -mu_k N T~/|T~| while |T~| > mu N (its direction T~/|T~| taken at the end of the step
@@ -36,6 +38,7 @@ from ..forces import build_terms, compose
 from ..forces.substrate import coulomb, lj_normal, lj_stiffness, tangential
 from ..friction import FREE, SLIP, STICK, THRESHOLD
 from . import threads
+from . import contact_jacobian
 from .contact_jacobian import ContactJacobian
 from .friction_events import NONE, FrictionEvents
 
@@ -111,12 +114,16 @@ class BackwardEuler:
         internal = [t for t in terms.values() if t.kind in ("elastic", "field")]
         local = [t for t in internal if t.jacobian == "fd"]
         self.reach = max(t.reach for t in local)            # a bead's force: beads i +- reach
-        self.w = D * (self.reach + 1) - 1                   # half bandwidth in DOFs
+        self.w = D * (self.reach + 1) - 1                   # the chain's half bandwidth in DOFs
         self._analytic = [t.jacobian for t in terms.values() if callable(t.jacobian)]
         pairs = [t for t in terms.values() if t.jacobian == "pairs"]
+        self.near = max(self.reach, contact_jacobian.near(N)) if pairs else self.reach   # _pair_term
+        self.W = D * (self.near + 1) - 1                    # the band's stored half width
         self.tangential = tuple(a for a in range(D) if a != 1)
         vec = ti.types.vector(D, ti.f64)
-        self.A = ti.field(ti.f64, shape=(R, N * D, 2 * self.w + 1))   # banded Jacobian
+        self.A = ti.field(ti.f64, shape=(R, N * D, 2 * self.W + 1))   # banded Jacobian, A[r, k, j - k + W]
+        self.env_lo = ti.field(ti.i32, shape=(R, N * D))    # row k's first stored column (_factor)
+        self.env_hi = ti.field(ti.i32, shape=(R, N * D))    # and its last, fill included
         self.b = ti.field(ti.f64, shape=(R, N * D))                    # -residual, then the update
         self.xn = ti.field(vec, shape=(R, N))               # positions at the step's start
         self.xs = ti.field(vec, shape=(R, N))               # the iterate, saved around perturbations
@@ -248,9 +255,10 @@ class BackwardEuler:
     @ti.func
     def _keep(self, r, dt):
         """Keep the chain's finite-difference band, diag I - dF/dx at dt, for _reform."""
+        w, W = ti.static(self.w, self.W)
         for k in range(self.state.start(r) * self.model.dim, self.state.extent(r) * self.model.dim):
-            for m in range(2 * self.w + 1):
-                self.J[r, k, m] = self.A[r, k, m]
+            for m in range(2 * w + 1):
+                self.J[r, k, m] = self.A[r, k, m - w + W]
         self.kept_dt[r] = dt
         self.kept_for[r, 0], self.kept_for[r, 1] = self.state.first(r), self.state.n_free[r]
         self.age[r] = 0
@@ -268,15 +276,16 @@ class BackwardEuler:
         simplified Newton, as in CVODE: the chain's stiffness changes slowly between steps), its
         diagonal moved to gamma / dt; the refresh's last stage follows (the analytic terms, the
         active set's rows, the contact pairs and the factors at the iterate)."""
-        gamma, D, w = ti.static(self.model.gamma, self.model.dim, self.w)
+        gamma, D, w, W = ti.static(self.model.gamma, self.model.dim, self.w, self.W)
         shift = gamma / dt - gamma / self.kept_dt[r]
         for i in range(self.state.start(r), self.state.extent(r)):
             for a in ti.static(range(D)):
                 k = i * D + a
+                self._clear_row(r, k)
                 for m in range(2 * w + 1):
-                    self.A[r, k, m] = self.J[r, k, m]
+                    self.A[r, k, m - w + W] = self.J[r, k, m]
                 if self._moves(r, i):
-                    self.A[r, k, w] += shift
+                    self.A[r, k, W] += shift
         self.age[r] += 1
         self.counts[r, Count.REFORMED] += 1
 
@@ -284,7 +293,7 @@ class BackwardEuler:
     def _active_rows(self, r, dt):
         """The rows of the beads on the substrate by their friction mode."""
         x, mode = ti.static(self.state.x, self.mode)
-        D, w, gamma = ti.static(self.model.dim, self.w, self.model.gamma)
+        D, w, W, gamma = ti.static(self.model.dim, self.w, self.W, self.model.gamma)
         eps, sig, y_c = ti.static(self.model.eps_LJ, self.model.sigma, self.y_c)
         for i in range(self.state.n_free[r]):
             y = x[r, i][1]
@@ -294,15 +303,15 @@ class BackwardEuler:
                 for a in ti.static(self.tangential):
                     k = i * D + a
                     e_a = self.slip_dir[r, i][a]
-                    if mode[r, i] == STICK:
+                    if mode[r, i] == STICK:                # (the band holds the chain's terms yet)
                         for m in range(2 * w + 1):
-                            self.A[r, k, m] = 0.0
-                        self.A[r, k, w] = gamma / dt
+                            self.A[r, k, m - w + W] = 0.0
+                        self.A[r, k, W] = gamma / dt
                     elif mode[r, i] == SLIP:
-                        self.A[r, k, ky - k + w] -= self.state.mu_k[r] * k_i * e_a
+                        self.A[r, k, ky - k + W] -= self.state.mu_k[r] * k_i * e_a
                     elif mode[r, i] == THRESHOLD:
-                        self.A[r, k, w] -= gamma / dt
-                        self.A[r, k, ky - k + w] -= self.state.mu[r] * k_i * e_a
+                        self.A[r, k, W] -= gamma / dt
+                        self.A[r, k, ky - k + W] -= self.state.mu[r] * k_i * e_a
 
     @ti.func
     def _band(self, r, diag):
@@ -319,23 +328,34 @@ class BackwardEuler:
     def _band_start(self, r, diag):
         """The band's diagonal, the forces at the iterate (f_loc) and the iterate (xs)."""
         x, f = ti.static(self.state.x, self.state.f)
-        D, w = ti.static(self.model.dim, self.w)
+        D, W = ti.static(self.model.dim, self.W)
         self._local(r)
         for i in range(self.state.start(r), self.state.extent(r)):
             self.f_loc[r, i] = f[r, i]
             self.xs[r, i] = x[r, i]
             for a in ti.static(range(D)):
                 k = i * D + a
-                for m in range(2 * w + 1):
-                    self.A[r, k, m] = 0.0
-                self.A[r, k, w] = diag if self._moves(r, i) else 1.0
+                self._clear_row(r, k)
+                self.A[r, k, W] = diag if self._moves(r, i) else 1.0
+
+    @ti.func
+    def _clear_row(self, r, k):
+        """Zero row k where the last factors stored it and over the chain's band; its envelope
+        is then the chain's (_pair_term widens it, _factor completes it)."""
+        w, W, n = ti.static(self.w, self.W, self.model.N * self.model.dim)
+        lo = ti.max(ti.min(self.env_lo[r, k], k - w), k - W, 0)
+        hi = ti.min(ti.max(self.env_hi[r, k], k + w), k + W, n - 1)
+        for j in range(lo, hi + 1):
+            self.A[r, k, j - k + W] = 0.0
+        self.env_lo[r, k] = k - w
+        self.env_hi[r, k] = k
 
     @ti.func
     def _band_colour(self, r, ca):
         """The finite differences of colour c = ca // D along axis a = ca % D: the moving beads
         among lo + c, lo + c + colours, ... (lo = first(r)) moved together."""
         x, f, n_free = ti.static(self.state.x, self.state.f, self.state.n_free)
-        D, w, reach = ti.static(self.model.dim, self.w, self.reach)
+        D, W, reach = ti.static(self.model.dim, self.W, self.reach)
         colours = ti.static(2 * reach + 1)
         nf, lo = n_free[r], self.state.first(r)
         h_fd = 1e-7 * self.model.b0
@@ -352,14 +372,14 @@ class BackwardEuler:
                 for j in range(ti.max(lo, i - reach), ti.min(nf, i + reach + 1)):
                     if self._moves(r, j):
                         for bb in ti.static(range(D)):
-                            self.A[r, j * D + bb, i * D + a - (j * D + bb) + w] -= \
+                            self.A[r, j * D + bb, i * D + a - (j * D + bb) + W] -= \
                                 (f[r, j][bb] - self.f_loc[r, j][bb]) / h_fd
 
     @ti.func
     def _band_end(self, r):
         """The analytic terms' Jacobians (the LJ wall)."""
         for k in ti.static(range(len(self._analytic))):
-            self._analytic[k](r, self.A, self.w)
+            self._analytic[k](r, self.A, self.W)
 
     @ti.func
     def _factor_all(self, r):
@@ -379,6 +399,11 @@ class BackwardEuler:
                         if k_w > 0.0:
                             self._pair_term(r, i, j, w, k_w)
             self._friction_terms(r)
+        self._factor_matrix(r)
+
+    @ti.func
+    def _factor_matrix(self, r):
+        """The band's LU factors, then the Woodbury factors of the terms kept (contact_jacobian.py)."""
         self._factor(r)
         if ti.static(self.has_contact):
             for p in range(self.contact.m[r]):              # its beads' rows, the rest 0: the
@@ -397,26 +422,31 @@ class BackwardEuler:
     def _pair_term(self, r, i, j, col, k):
         """Add k col col^T of the pair (i, j) (col: members x D, contact_jacobian.column) to the
         Newton matrix, on the rows that carry forces: into the band where its moving beads lie
-        within the chain's reach of each other, else as a Woodbury term."""
-        D, w, reach, members = ti.static(self.model.dim, self.w, self.reach, self.contact.members)
+        within NEAR beads of each other (contact_jacobian.NEAR; the lower of each entry's row and column widens the
+        envelope of the higher, so that the envelope's structure is symmetric), else as a
+        Woodbury term."""
+        D, W, near, members = ti.static(self.model.dim, self.W, self.near, self.contact.members)
         lo, hi = self.model.N, -1
         for q in range(members):
             bead = self.contact.bead(i, j, q)
             if col[q, :].norm_sqr() != 0.0 and self._moves(r, bead):
                 lo, hi = ti.min(lo, bead), ti.max(hi, bead)
-        if hi - lo > reach:
+        if hi - lo > near:
             self.contact.keep(r, i, j, col, k)
         elif hi >= 0:
             for q in range(members):
                 row = self.contact.bead(i, j, q)
                 for e in range(members):
                     c = self.contact.bead(i, j, e)
-                    if self._moves(r, row) and self._moves(r, c):
+                    if (self._moves(r, row) and self._moves(r, c) and col[q, :].norm_sqr() != 0.0
+                            and col[e, :].norm_sqr() != 0.0):   # (within lo .. hi)
                         for a in ti.static(range(D)):
                             if self._free_row(r, row, a):
                                 for bb in ti.static(range(D)):
-                                    self.A[r, row * D + a, c * D + bb - (row * D + a) + w] += \
-                                        k * col[q, a] * col[e, bb]
+                                    ka, kb = row * D + a, c * D + bb
+                                    self.A[r, ka, kb - ka + W] += k * col[q, a] * col[e, bb]
+                                    top = ti.max(ka, kb)
+                                    self.env_lo[r, top] = ti.min(self.env_lo[r, top], ti.min(ka, kb))
 
     @ti.func
     def _contacts_changed(self, r) -> ti.i32:
@@ -463,20 +493,45 @@ class BackwardEuler:
 
     @ti.func
     def _factor(self, r):
-        """Banded LU without pivoting, in place (the multipliers below the diagonal)."""
-        w = ti.static(self.w)
-        n = self.state.extent(r) * self.model.dim
+        """LU without pivoting, in place (the multipliers below the diagonal), within the
+        envelope (Crout's order): row k's L from its first nonzero f_k, column k's U from row f_k
+        (the structure is symmetric), where the fill stays; each entry an inner product over the
+        rows (columns) that both envelopes share, so a pair far apart along the chain costs
+        ~ its distance times the chain's band, not the square of its distance."""
+        W = ti.static(self.W)
+        lo, n = self.state.first(r) * self.model.dim, self.state.extent(r) * self.model.dim
+        self._envelope(r, lo, n)
         self.negative[r] = 0
-        for k in range(self.state.first(r) * self.model.dim, n):
-            piv = self.A[r, k, w]
+        for k in range(lo, n):
+            f_k = self.env_lo[r, k]
+            piv = self.A[r, k, W]
+            for p in range(f_k, k):
+                piv -= self.A[r, k, p - k + W] * self.A[r, p, k - p + W]
+            self.A[r, k, W] = piv
             if piv <= 0.0:
                 self.negative[r] += 1
-            for i in range(k + 1, ti.min(k + w + 1, n)):
-                l = self.A[r, i, k - i + w] / piv
-                self.A[r, i, k - i + w] = l
-                if l != 0.0:
-                    for j in range(k + 1, ti.min(k + w + 1, n)):
-                        self.A[r, i, j - i + w] -= l * self.A[r, k, j - k + w]
+            for i in range(k + 1, self.env_hi[r, k] + 1):
+                f_i = self.env_lo[r, i]
+                if f_i <= k:                                # U[k, i] and L[i, k]
+                    u, l = self.A[r, k, i - k + W], self.A[r, i, k - i + W]
+                    for p in range(ti.max(f_i, f_k), k):
+                        u -= self.A[r, k, p - k + W] * self.A[r, p, i - p + W]
+                        l -= self.A[r, i, p - i + W] * self.A[r, p, k - p + W]
+                    self.A[r, k, i - k + W] = u
+                    self.A[r, i, k - i + W] = l / piv
+
+    @ti.func
+    def _envelope(self, r, lo, n):
+        """env_lo[k] = f_k (clipped to the moving rows, from lo), env_hi[k] = u_k: the largest j
+        with f_j <= k (at least k), a running maximum over k (f_j <= k <=> f_j in lo .. k)."""
+        for k in range(lo, n):
+            self.env_lo[r, k] = ti.max(self.env_lo[r, k], lo)
+            self.env_hi[r, k] = k
+        for j in range(lo, n):
+            f = self.env_lo[r, j]
+            self.env_hi[r, f] = ti.max(self.env_hi[r, f], j)
+        for k in range(lo + 1, n):
+            self.env_hi[r, k] = ti.max(self.env_hi[r, k], self.env_hi[r, k - 1])
 
     @ti.func
     def _solve(self, r):
@@ -488,18 +543,20 @@ class BackwardEuler:
     @ti.func
     def _solve_band(self, r, lo):
         """b <- A^-1 b with the LU factors of _factor, b's rows before lo (>= first(r) D) 0: the
-        forward sweep starts there."""
-        w = ti.static(self.w)
+        forward sweep starts there; both sweeps within the envelope (L by rows, U by columns)."""
+        W = ti.static(self.W)
         n, first = self.state.extent(r) * self.model.dim, self.state.first(r) * self.model.dim
         for k in range(lo, n):
-            for i in range(k + 1, ti.min(k + w + 1, n)):
-                self.b[r, i] -= self.A[r, i, k - i + w] * self.b[r, k]
+            s = self.b[r, k]
+            for p in range(ti.max(self.env_lo[r, k], lo), k):
+                s -= self.A[r, k, p - k + W] * self.b[r, p]
+            self.b[r, k] = s
         for kk in range(n - first):
             k = n - 1 - kk
-            s = self.b[r, k]
-            for j in range(k + 1, ti.min(k + w + 1, n)):
-                s -= self.A[r, k, j - k + w] * self.b[r, j]
-            self.b[r, k] = s / self.A[r, k, w]
+            x = self.b[r, k] / self.A[r, k, W]
+            self.b[r, k] = x
+            for p in range(self.env_lo[r, k], k):
+                self.b[r, p] -= self.A[r, p, k - p + W] * x
 
     @ti.func
     def _newton_iteration(self, r, dt) -> ti.i32:

@@ -179,7 +179,7 @@ class IncrementalMinimisation(BackwardEuler):
     def _hessian(self, r, dt):
         """A = the Hessian of Phi (+ the shift), factored; the contact pairs by Woodbury."""
         x, n_free = ti.static(self.state.x, self.state.n_free)
-        D, w = ti.static(self.model.dim, self.w)
+        D, W = ti.static(self.model.dim, self.W)
         self._band(r, self.drag * self.model.gamma / dt + self.shift[r])
         for i in range(self.state.first(r), n_free[r]):
             if self.c[r, i] > 0.0:                         # the friction's curvature
@@ -189,10 +189,10 @@ class IncrementalMinimisation(BackwardEuler):
                 cs = self.c[r, i] / ti.sqrt(s2)
                 for a in ti.static(self.tangential):
                     for bb in ti.static(self.tangential):
-                        self.A[r, i * D + a, bb - a + w] += cs * ((1.0 if a == bb else 0.0) - d[a] * d[bb] / s2)
+                        self.A[r, i * D + a, bb - a + W] += cs * ((1.0 if a == bb else 0.0) - d[a] * d[bb] / s2)
         top = 0.0
         for k in range(self.state.first(r) * D, self.state.extent(r) * D):
-            top = ti.max(top, self.A[r, k, w])
+            top = ti.max(top, self.A[r, k, W])
         self.top[r] = top
         self._factor_all(r)
 
