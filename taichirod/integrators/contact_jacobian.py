@@ -35,11 +35,12 @@ solve a whole pile (settling's audits) come near it: 600 overflowed at 66 L_g of
 100 L_g feed, and its Newton iterations then failed (benchmarks/results/coil_solver_levers.md)."""
 
 
-NEAR = 64
+NEAR = 128
 """Beads along the chain within which a pair's term goes into the band (implicit._pair_term): a
-loop of the coiling study's coils is 40-50 beads, so the pile's pairs, each with the loop below,
-are band terms, factored in the envelope at ~ their distance times the chain's band; the
-Woodbury store keeps the farther ones (benchmarks/results/coil_solver_levers.md section 12)."""
+loop of the coiling study's coils is 40-50 beads, so the pile's pairs with the loop below and the
+one below that are band terms, factored in the envelope at ~ their distance times the chain's
+band; the Woodbury store keeps the farther ones. The thin string's 100 L_g feed: 611 s of
+stepping at 128, 1,110 s at 64 (benchmarks/results/coil_solver_levers.md section 12)."""
 
 
 def near(N: int) -> int:

@@ -3,11 +3,11 @@
 gamma (r_{n+1} - r_n) / dt = F(r_{n+1}), solved by (modified) Newton on the banded Jacobian:
 stretch and bend enter it by coloured finite differences (a bead's force depends on beads
 i-2..i+2, so beads five apart are perturbed together), the LJ wall analytically, the
-self-contact pairs within contact_jacobian.NEAR beads along the chain into the band too (it is stored NEAR beads
-wide where the model has self-contact, and factored within its envelope: each row from its first
-nonzero, where the LU's fill stays, George & Liu 1981, ch. 4), the pairs farther apart as
-rank-one terms by the Woodbury identity (contact_jacobian.py). The chain's band is kept between solves (KEEP, _reform: CVODE's simplified
-Newton), the rest of the matrix is formed anew at each. Friction (SM Eq. 9) is an active set at the new state: a
+self-contact pairs within contact_jacobian.NEAR beads along the chain into the band too (stored
+that wide where the model has self-contact, and factored within its envelope: each row from its
+first nonzero, where the LU's fill stays, George & Liu 1981, ch. 4), the pairs farther apart as
+rank-one terms by the Woodbury identity (contact_jacobian.py). The chain's band is kept between
+solves (KEEP, _reform: CVODE's simplified Newton), the rest of the matrix is formed anew at each. Friction (SM Eq. 9) is an active set at the new state: a
 stuck bead keeps its in-plane position while |T~| <= mu N, a slipping one feels
 -mu_k N T~/|T~| while |T~| > mu N (its direction T~/|T~| taken at the end of the step
 before: in 3D one step late); the step is re-solved until the set is consistent. With a
@@ -422,9 +422,9 @@ class BackwardEuler:
     def _pair_term(self, r, i, j, col, k):
         """Add k col col^T of the pair (i, j) (col: members x D, contact_jacobian.column) to the
         Newton matrix, on the rows that carry forces: into the band where its moving beads lie
-        within NEAR beads of each other (contact_jacobian.NEAR; the lower of each entry's row and column widens the
-        envelope of the higher, so that the envelope's structure is symmetric), else as a
-        Woodbury term."""
+        within contact_jacobian.NEAR beads of each other (the lower of each entry's row and column
+        widens the envelope of the higher, so that the envelope's structure is symmetric), else
+        as a Woodbury term."""
         D, W, near, members = ti.static(self.model.dim, self.W, self.near, self.contact.members)
         lo, hi = self.model.N, -1
         for q in range(members):
