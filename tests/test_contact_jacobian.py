@@ -4,6 +4,7 @@ import pytest
 import taichi as ti
 
 from taichirod.integrators import make_integrator
+from taichirod.integrators.implicit import BackwardEuler
 from taichirod.model import paper_model
 from taichirod.state import State
 
@@ -82,12 +83,24 @@ def _solve(be: ti.template()):
         be._solve(0)
 
 
-def test_envelope_and_woodbury_solve_the_assembled_matrix(rng, monkeypatch):
-    """The Newton matrix diag I + sum_p k_p v_p v_p^T (SM Eq. 4's pair terms, v_p on the
-    segment pair's four beads) solved by the band's envelope LU (pairs within NEAR beads along
-    the chain, implicit._pair_term and _factor) and the Woodbury identity (the others) equals numpy's dense
-    solve; twice in the same fields with other pairs, so that fill left by the first
-    factorisation outside the second's envelope would show."""
+@ti.data_oriented
+class _Resting(BackwardEuler):
+    """Beads 2, 7, 12, ... at rest (as settle.py's asleep beads): no Newton row."""
+
+    @ti.func
+    def _asleep(self, r, i) -> ti.i32:
+        return ti.cast(i % 5 == 2, ti.i32)
+
+
+@pytest.mark.parametrize("resting", [False, True])
+def test_envelope_and_woodbury_solve_the_assembled_matrix(resting, rng, monkeypatch):
+    """The Newton matrix diag I + sum_p k_p (P v_p) (P v_p)^T (SM Eq. 4's pair terms, v_p on the
+    segment pair's four beads, P keeping the rows of the moving beads) solved by the band's
+    envelope LU (pairs within NEAR beads along the chain, implicit._pair_term and _factor) and
+    the Woodbury identity (the others) equals numpy's dense solve on the moving rows, and is 0 on
+    the others; twice in the same fields with other pairs, so that fill left by the first
+    factorisation outside the second's envelope would show. With beads at rest in between, the
+    LU visits the moving rows only (implicit._order)."""
     from taichirod.integrators import contact_jacobian
     monkeypatch.setattr(contact_jacobian, "NEAR", 10)
     N, D, diag = 40, 3, 3.0
@@ -96,9 +109,10 @@ def test_envelope_and_woodbury_solve_the_assembled_matrix(rng, monkeypatch):
     x = np.zeros((1, N, D))
     x[0, :, 0] = np.arange(N) * model.b0
     state.set_positions(x)
-    be = make_integrator("implicit", model, state)
+    be = (_Resting if resting else BackwardEuler)(model, state)
     assert be.near == 10 and be.W == D * 11 - 1
     moving = N - 2                                      # the clamp pair is prescribed
+    moves = np.repeat([k < moving and not (resting and k % 5 == 2) for k in range(N)], D)
     for draw in range(2):
         m = 30
         i = rng.integers(0, moving - 1, size=m)
@@ -107,21 +121,22 @@ def test_envelope_and_woodbury_solve_the_assembled_matrix(rng, monkeypatch):
         i, j = i[keep].astype(np.int32), j[keep].astype(np.int32)
         cols = rng.standard_normal((len(i), 4, D))
         ks = rng.uniform(0.5, 2.0, size=len(i))
-        b = np.zeros(N * D)
-        b[:moving * D] = rng.standard_normal(moving * D)
+        b = np.where(moves, rng.standard_normal(N * D), 0.0)
         _assemble(be, i, j, cols, ks, diag)
         be.b.from_numpy(b[None])
         _solve(be)
         A = diag * np.eye(N * D)
-        A[moving * D:, moving * D:] = np.eye(2 * D)
         for p in range(len(i)):
             v = np.zeros(N * D)
             for q, bead in enumerate((i[p], j[p], i[p] + 1, j[p] + 1)):
                 v[bead * D:(bead + 1) * D] += cols[p, q]
-            A += ks[p] * np.outer(v, v)
-        expected = np.linalg.solve(A, b)
+            A += ks[p] * np.outer(v * moves, v * moves)
+        expected = np.zeros(N * D)
+        expected[moves] = np.linalg.solve(A[np.ix_(moves, moves)], b[moves])
         got = be.b.to_numpy()[0]
         assert np.abs(got - expected).max() < 1e-9 * np.abs(expected).max()
+        if resting:
+            assert be.n_rows.to_numpy()[0, 0] == moves.sum()          # the LU's moving rows
         far = np.abs(i - j) + 1 > 10
         assert be.contact.m.to_numpy()[0] == far.sum() > 0       # the far pairs: Woodbury terms
         lo = be.env_lo.to_numpy()[0, :moving * D]

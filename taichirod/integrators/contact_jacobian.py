@@ -10,7 +10,7 @@ their closest points s, t slide ~1000x the beads' motion, and without it Newton 
 size of the overlap, is left to the modified Newton iteration. The incremental solver's
 friction between string and string adds such rank-one terms too (integrators/pair_friction.py).
 A term whose moving beads lie within NEAR beads of each other along the chain (one side of the
-pair at rest or prescribed, or a pair close along the chain: the loop below in a coil) goes into
+pair at rest or prescribed, or a pair close along the chain: the loops below in a coil) goes into
 the band, which is stored that wide where the model has self-contact and factored within its
 envelope (BackwardEuler._pair_term, _factor); the others are kept here, u_p v_p^T with u_p = k P v_p (v_p stored bead by bead: ``column``), P
 keeping the rows that carry forces, and solved with the band's LU by the Woodbury identity:
@@ -35,12 +35,15 @@ solve a whole pile (settling's audits) come near it: 600 overflowed at 66 L_g of
 100 L_g feed, and its Newton iterations then failed (benchmarks/results/coil_solver_levers.md)."""
 
 
-NEAR = 128
+NEAR = 640
 """Beads along the chain within which a pair's term goes into the band (implicit._pair_term): a
-loop of the coiling study's coils is 40-50 beads, so the pile's pairs with the loop below and the
-one below that are band terms, factored in the envelope at ~ their distance times the chain's
-band; the Woodbury store keeps the farther ones. The thin string's 100 L_g feed: 611 s of
-stepping at 128, 1,110 s at 64 (benchmarks/results/coil_solver_levers.md section 12)."""
+chain of up to NEAR + 1 beads has every pair there (no Woodbury term), a longer one keeps the
+farther ones in the Woodbury store. A coil's pairs are its loops' contacts with the loops below
+(40-50 beads a loop in the coiling study): in the band, each row's envelope reaches its farthest
+pair and the LU costs ~ that reach times the moving rows between, while each Woodbury term is a
+banded solve through every row. The thin string's 100 L_g feed (N = 602): 312 s of stepping at
+640, 611 s at 128, 1,110 s at 64 (benchmarks/results/coil_solver_levers.md sections 12-13).
+The band then costs 8 D (2 D NEAR + 1) bytes a bead: 92 kB in 3D."""
 
 
 def near(N: int) -> int:

@@ -5,7 +5,8 @@ stretch and bend enter it by coloured finite differences (a bead's force depends
 i-2..i+2, so beads five apart are perturbed together), the LJ wall analytically, the
 self-contact pairs within contact_jacobian.NEAR beads along the chain into the band too (stored
 that wide where the model has self-contact, and factored within its envelope: each row from its
-first nonzero, where the LU's fill stays, George & Liu 1981, ch. 4), the pairs farther apart as
+first nonzero, where the LU's fill stays, George & Liu 1981, ch. 4, over the moving beads' rows
+only, a bead at rest coupling to none), the pairs farther apart as
 rank-one terms by the Woodbury identity (contact_jacobian.py). The chain's band is kept between
 solves (KEEP, _reform: CVODE's simplified Newton), the rest of the matrix is formed anew at each. Friction (SM Eq. 9) is an active set at the new state: a
 stuck bead keeps its in-plane position while |T~| <= mu N, a slipping one feels
@@ -124,6 +125,9 @@ class BackwardEuler:
         self.A = ti.field(ti.f64, shape=(R, N * D, 2 * self.W + 1))   # banded Jacobian, A[r, k, j - k + W]
         self.env_lo = ti.field(ti.i32, shape=(R, N * D))    # row k's first stored column (_factor)
         self.env_hi = ti.field(ti.i32, shape=(R, N * D))    # and its last, fill included
+        self.order = ti.field(ti.i32, shape=(R, 2, N * D))     # the rows factored, by group (_order)
+        self.rank = ti.field(ti.i32, shape=(R, 2, N * D + 1))  # a group's rows before row k
+        self.n_rows = ti.field(ti.i32, shape=(R, 2))           # how many
         self.b = ti.field(ti.f64, shape=(R, N * D))                    # -residual, then the update
         self.xn = ti.field(vec, shape=(R, N))               # positions at the step's start
         self.xs = ti.field(vec, shape=(R, N))               # the iterate, saved around perturbations
@@ -497,24 +501,66 @@ class BackwardEuler:
         envelope (Crout's order): row k's L from its first nonzero f_k, column k's U from row f_k
         (the structure is symmetric), where the fill stays; each entry an inner product over the
         rows (columns) that both envelopes share, so a pair far apart along the chain costs
-        ~ its distance times the chain's band, not the square of its distance."""
-        W = ti.static(self.W)
+        ~ its distance times the chain's band, not the square of its distance. A bead at rest or
+        prescribed couples to no other bead: the rows of the moving beads are factored as one
+        matrix, and those of each other bead as its own (_order, _crout)."""
         lo, n = self.state.first(r) * self.model.dim, self.state.extent(r) * self.model.dim
         self._envelope(r, lo, n)
+        self._order(r, lo, n)
         self.negative[r] = 0
+        self._crout(r, 0)
+        self._crout(r, 1)
+
+    @ti.func
+    def _order(self, r, lo, n):
+        """The rows lo .. n - 1 in two groups, each in order: g = 0 the moving beads', g = 1 the
+        others'. order[r, g, 0 .. n_rows[r, g] - 1] lists group g; rank[r, g, k] is how many of
+        its rows come before row k (lo <= k <= n)."""
+        D = ti.static(self.model.dim)
+        q0, q1 = 0, 0
         for k in range(lo, n):
-            f_k = self.env_lo[r, k]
+            self.rank[r, 0, k], self.rank[r, 1, k] = q0, q1
+            if self._moves(r, k // D):
+                self.order[r, 0, q0] = k
+                q0 += 1
+            else:
+                self.order[r, 1, q1] = k
+                q1 += 1
+        self.rank[r, 0, n], self.rank[r, 1, n] = q0, q1
+        self.n_rows[r, 0], self.n_rows[r, 1] = q0, q1
+
+    @ti.func
+    def _reach(self, r, g: ti.template(), k):
+        """Row k's envelope (f_k, the last row whose envelope reaches k) within group g: a bead
+        that does not move (g = 1) reaches its own rows only."""
+        f, hi = self.env_lo[r, k], self.env_hi[r, k]
+        if ti.static(g == 1):
+            D = ti.static(self.model.dim)
+            f, hi = ti.max(f, k // D * D), ti.min(hi, k // D * D + D - 1)
+        return f, hi
+
+    @ti.func
+    def _crout(self, r, g: ti.template()):
+        """_factor on the rows of group g (_order), the inner products over that group's rows
+        (the others' entries in them are 0)."""
+        W = ti.static(self.W)
+        for q in range(self.n_rows[r, g]):
+            k = self.order[r, g, q]
+            f_k, hi = self._reach(r, g, k)
             piv = self.A[r, k, W]
-            for p in range(f_k, k):
+            for qp in range(self.rank[r, g, f_k], q):
+                p = self.order[r, g, qp]
                 piv -= self.A[r, k, p - k + W] * self.A[r, p, k - p + W]
             self.A[r, k, W] = piv
             if piv <= 0.0:
                 self.negative[r] += 1
-            for i in range(k + 1, self.env_hi[r, k] + 1):
-                f_i = self.env_lo[r, i]
+            for qi in range(q + 1, self.rank[r, g, hi + 1]):
+                i = self.order[r, g, qi]
+                f_i, _ = self._reach(r, g, i)
                 if f_i <= k:                                # U[k, i] and L[i, k]
                     u, l = self.A[r, k, i - k + W], self.A[r, i, k - i + W]
-                    for p in range(ti.max(f_i, f_k), k):
+                    for qp in range(self.rank[r, g, ti.max(f_i, f_k)], q):
+                        p = self.order[r, g, qp]
                         u -= self.A[r, k, p - k + W] * self.A[r, p, i - p + W]
                         l -= self.A[r, i, p - i + W] * self.A[r, p, k - p + W]
                     self.A[r, k, i - k + W] = u
@@ -543,19 +589,32 @@ class BackwardEuler:
     @ti.func
     def _solve_band(self, r, lo):
         """b <- A^-1 b with the LU factors of _factor, b's rows before lo (>= first(r) D) 0: the
-        forward sweep starts there; both sweeps within the envelope (L by rows, U by columns)."""
+        forward sweep starts there; both sweeps within the envelope (L by rows, U by columns),
+        each group of rows on its own (_order)."""
+        self._sweep(r, 0, lo)
+        self._sweep(r, 1, lo)
+
+    @ti.func
+    def _sweep(self, r, g: ti.template(), lo):
+        """_solve_band on the rows of group g."""
         W = ti.static(self.W)
-        n, first = self.state.extent(r) * self.model.dim, self.state.first(r) * self.model.dim
-        for k in range(lo, n):
+        m = self.n_rows[r, g]
+        for q in range(self.rank[r, g, lo], m):
+            k = self.order[r, g, q]
+            f, _ = self._reach(r, g, k)
             s = self.b[r, k]
-            for p in range(ti.max(self.env_lo[r, k], lo), k):
+            for qp in range(self.rank[r, g, ti.max(f, lo)], q):
+                p = self.order[r, g, qp]
                 s -= self.A[r, k, p - k + W] * self.b[r, p]
             self.b[r, k] = s
-        for kk in range(n - first):
-            k = n - 1 - kk
+        for qq in range(m):
+            q = m - 1 - qq
+            k = self.order[r, g, q]
+            f, _ = self._reach(r, g, k)
             x = self.b[r, k] / self.A[r, k, W]
             self.b[r, k] = x
-            for p in range(self.env_lo[r, k], k):
+            for qp in range(self.rank[r, g, f], q):
+                p = self.order[r, g, qp]
                 self.b[r, p] -= self.A[r, p, k - p + W] * x
 
     @ti.func
