@@ -92,15 +92,17 @@ class _Resting(BackwardEuler):
         return ti.cast(i % 5 == 2, ti.i32)
 
 
+@pytest.mark.parametrize("symmetric", [False, True])
 @pytest.mark.parametrize("resting", [False, True])
-def test_envelope_and_woodbury_solve_the_assembled_matrix(resting, rng, monkeypatch):
+def test_envelope_and_woodbury_solve_the_assembled_matrix(resting, symmetric, rng, monkeypatch):
     """The Newton matrix diag I + sum_p k_p (P v_p) (P v_p)^T (SM Eq. 4's pair terms, v_p on the
     segment pair's four beads, P keeping the rows of the moving beads) solved by the band's
     envelope LU (pairs within NEAR beads along the chain, implicit._pair_term and _factor) and
     the Woodbury identity (the others) equals numpy's dense solve on the moving rows, and is 0 on
     the others; twice in the same fields with other pairs, so that fill left by the first
     factorisation outside the second's envelope would show. With beads at rest in between, the
-    LU visits the moving rows only (implicit._order)."""
+    LU visits the moving rows only (implicit._order); factored as L D L^T (symmetric, as the
+    incremental solver's Hessian), from the lower triangle only."""
     from taichirod.integrators import contact_jacobian
     monkeypatch.setattr(contact_jacobian, "NEAR", 10)
     N, D, diag = 40, 3, 3.0
@@ -109,7 +111,9 @@ def test_envelope_and_woodbury_solve_the_assembled_matrix(resting, rng, monkeypa
     x = np.zeros((1, N, D))
     x[0, :, 0] = np.arange(N) * model.b0
     state.set_positions(x)
-    be = (_Resting if resting else BackwardEuler)(model, state)
+    solver = _Resting if resting else BackwardEuler
+    monkeypatch.setattr(solver, "symmetric", symmetric)
+    be = solver(model, state)
     assert be.near == 10 and be.W == D * 11 - 1
     moving = N - 2                                      # the clamp pair is prescribed
     moves = np.repeat([k < moving and not (resting and k % 5 == 2) for k in range(N)], D)

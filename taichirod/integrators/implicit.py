@@ -99,6 +99,7 @@ class BackwardEuler:
     restarts = True         # the step restarts from dt_init where the clamp's speed jumps (advance)
     launch_work = 30_000    # incremental.py: step attempts x beads per kernel launch (~0.1 s)
     pair_friction = False   # friction between string and string: the incremental solver's only
+    symmetric = False       # a symmetric Newton matrix (a Hessian): factored as L D L^T (_crout)
 
     def __init__(self, model, state, tol: float = 1e-5, dt_init: float | None = None,
                  dt_cap: float | None = None, max_newton: int = 12, event_tol: float = 0.0):
@@ -542,7 +543,8 @@ class BackwardEuler:
     @ti.func
     def _crout(self, r, g: ti.template()):
         """_factor on the rows of group g (_order), the inner products over that group's rows
-        (the others' entries in them are 0)."""
+        (the others' entries in them are 0). A symmetric matrix has U[k, i] = d_k L[i, k]: only
+        L's inner products are taken, from the lower triangle (L D L^T, half the work)."""
         W = ti.static(self.W)
         for q in range(self.n_rows[r, g]):
             k = self.order[r, g, q]
@@ -561,8 +563,11 @@ class BackwardEuler:
                     u, l = self.A[r, k, i - k + W], self.A[r, i, k - i + W]
                     for qp in range(self.rank[r, g, ti.max(f_i, f_k)], q):
                         p = self.order[r, g, qp]
-                        u -= self.A[r, k, p - k + W] * self.A[r, p, i - p + W]
+                        if ti.static(not self.symmetric):
+                            u -= self.A[r, k, p - k + W] * self.A[r, p, i - p + W]
                         l -= self.A[r, i, p - i + W] * self.A[r, p, k - p + W]
+                    if ti.static(self.symmetric):
+                        u = l
                     self.A[r, k, i - k + W] = u
                     self.A[r, i, k - i + W] = l / piv
 

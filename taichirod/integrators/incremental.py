@@ -55,6 +55,7 @@ SLIP_LENGTH = (1.0 - SLID) / math.sqrt(1.0 - (1.0 - SLID) ** 2)   # |u| / eps wh
 class IncrementalMinimisation(BackwardEuler):
     name = "incremental"
     pair_friction = True
+    symmetric = True        # the Hessian of Phi
     restarts = False        # its increments are not error-controlled: nothing to restart
 
     def __init__(self, model, state, dt: float | None = None, drag: float = 1.0, eps: float = CREEP_LENGTH,
