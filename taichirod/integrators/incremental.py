@@ -16,8 +16,8 @@ one sliding, mu_k N against its motion, which is along T~. SM Eq. 9 picks mu_i a
 than (mu - mu_k) N / (drag gamma) (then |T~| <= mu N), and then mu for the rest of the step: the
 explicit rule would chatter there, the bead slides on the threshold mu N. N_i and mu_i come
 from the step's start; ``passes`` > 1 re-solves a step while they change.
-Newton on the banded Hessian plus the contact pairs (implicit.py, contact_jacobian.py), with a
-Levenberg-Marquardt shift where the Hessian is indefinite and a step down the unstable mode at
+Newton on the banded Hessian plus the contact pairs (implicit.py, contact_jacobian.py; the band
+factored as L D L^T from its lower triangle, ``symmetric``), with a Levenberg-Marquardt shift where the Hessian is indefinite and a step down the unstable mode at
 a saddle (a buckling column: Phi is descended past it, not solved onto it), and an Armijo line
 search on Phi. A step whose minimisation fails is halved. The Hessian's factors are kept from
 iteration to iteration and from step to step (modified Newton) while each Newton step is less
