@@ -16,12 +16,14 @@ def _factor_and_correct(contact: ti.template(), b: ti.template()):
 
 
 @pytest.mark.parametrize("m", [5, 16, 37, 70])
-def test_woodbury_correction_is_the_dense_capacitance_solve(m, rng):
+def test_woodbury_correction_is_the_dense_capacitance_solve(m, rng, monkeypatch):
     """correct gives b - Z w with (I + V^T Z) w = V^T b: the Woodbury identity's capacitance
     system, S = I + V^T Z (factor: its blocked LU with partial pivoting), against numpy's dense
     solve. m terms below, at and across the LU's panels (BLOCK = 16), each on a random segment
     pair (beads i, j, i + 1, j + 1), with a random Z whose S needs row swaps."""
+    from taichirod.integrators import contact_jacobian
     from taichirod.integrators.contact_jacobian import BLOCK
+    monkeypatch.setattr(contact_jacobian, "NEAR", 10)     # a chain longer than NEAR has the store
     N, D = 30, 3
     model = paper_model(N=N, dim=D, contact="segments", diameter=0.125)
     state = State(model)

@@ -37,7 +37,7 @@ solve a whole pile (settling's audits) come near it: 600 overflowed at 66 L_g of
 
 NEAR = 640
 """Beads along the chain within which a pair's term goes into the band (implicit._pair_term): a
-chain of up to NEAR + 1 beads has every pair there (no Woodbury term), a longer one keeps the
+chain of up to NEAR + 1 beads has every pair there (no Woodbury term, no store: ``capacity``), a longer one keeps the
 farther ones in the Woodbury store. A coil's pairs are its loops' contacts with the loops below
 (40-50 beads a loop in the coiling study): in the band, each row's envelope reaches its farthest
 pair and the LU costs ~ that reach times the moving rows between, while each Woodbury term is a
@@ -64,8 +64,9 @@ over d (h2 ~ 1 / (2 l^2), |w|^2 ~ 4 d^2), between crossing ones ~ the overlap ov
 
 
 def capacity(N: int) -> int:
-    """The Woodbury terms a chain of N beads can keep."""
-    return min(PAIRS_PER_BEAD * N, MAX_PAIRS)
+    """The Woodbury terms a chain of N beads can keep: none where every pair is a band term
+    (N - 1 <= NEAR; one slot, a field cannot be empty)."""
+    return min(PAIRS_PER_BEAD * N, MAX_PAIRS) if N - 1 > near(N) else 1
 
 
 def store_bytes(N: int, dim: int) -> int:

@@ -531,14 +531,21 @@ class BackwardEuler:
         self.n_rows[r, 0], self.n_rows[r, 1] = q0, q1
 
     @ti.func
-    def _reach(self, r, g: ti.template(), k):
-        """Row k's envelope (f_k, the last row whose envelope reaches k) within group g: a bead
-        that does not move (g = 1) reaches its own rows only."""
-        f, hi = self.env_lo[r, k], self.env_hi[r, k]
+    def _first(self, r, g: ti.template(), k):
+        """Row k's first stored column f_k within group g: a bead that does not move (g = 1)
+        reaches its own rows only."""
+        f = self.env_lo[r, k]
         if ti.static(g == 1):
-            D = ti.static(self.model.dim)
-            f, hi = ti.max(f, k // D * D), ti.min(hi, k // D * D + D - 1)
-        return f, hi
+            f = ti.max(f, k // self.model.dim * self.model.dim)
+        return f
+
+    @ti.func
+    def _last(self, r, g: ti.template(), k):
+        """The last row whose envelope reaches row k, within group g (its own bead for g = 1)."""
+        hi = self.env_hi[r, k]
+        if ti.static(g == 1):
+            hi = ti.min(hi, k // self.model.dim * self.model.dim + self.model.dim - 1)
+        return hi
 
     @ti.func
     def _crout(self, r, g: ti.template()):
@@ -548,7 +555,7 @@ class BackwardEuler:
         W = ti.static(self.W)
         for q in range(self.n_rows[r, g]):
             k = self.order[r, g, q]
-            f_k, hi = self._reach(r, g, k)
+            f_k = self._first(r, g, k)
             piv = self.A[r, k, W]
             for qp in range(self.rank[r, g, f_k], q):
                 p = self.order[r, g, qp]
@@ -556,9 +563,9 @@ class BackwardEuler:
             self.A[r, k, W] = piv
             if piv <= 0.0:
                 self.negative[r] += 1
-            for qi in range(q + 1, self.rank[r, g, hi + 1]):
+            for qi in range(q + 1, self.rank[r, g, self._last(r, g, k) + 1]):
                 i = self.order[r, g, qi]
-                f_i, _ = self._reach(r, g, i)
+                f_i = self._first(r, g, i)
                 if f_i <= k:                                # U[k, i] and L[i, k]
                     u, l = self.A[r, k, i - k + W], self.A[r, i, k - i + W]
                     for qp in range(self.rank[r, g, ti.max(f_i, f_k)], q):
@@ -606,19 +613,17 @@ class BackwardEuler:
         m = self.n_rows[r, g]
         for q in range(self.rank[r, g, lo], m):
             k = self.order[r, g, q]
-            f, _ = self._reach(r, g, k)
             s = self.b[r, k]
-            for qp in range(self.rank[r, g, ti.max(f, lo)], q):
+            for qp in range(self.rank[r, g, ti.max(self._first(r, g, k), lo)], q):
                 p = self.order[r, g, qp]
                 s -= self.A[r, k, p - k + W] * self.b[r, p]
             self.b[r, k] = s
         for qq in range(m):
             q = m - 1 - qq
             k = self.order[r, g, q]
-            f, _ = self._reach(r, g, k)
             x = self.b[r, k] / self.A[r, k, W]
             self.b[r, k] = x
-            for qp in range(self.rank[r, g, f], q):
+            for qp in range(self.rank[r, g, self._first(r, g, k)], q):
                 p = self.order[r, g, qp]
                 self.b[r, p] -= self.A[r, p, k - p + W] * x
 
