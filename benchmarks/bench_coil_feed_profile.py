@@ -9,7 +9,7 @@ while the feed runs (summary {"unfinished": true}), and prints the summary (READ
 "Coiling physics", Speed).
 
     python benchmarks/bench_coil_feed_profile.py [--fed 45] [--diameter 0.02] [--mu-self 1]
-        [--records 100] [--seed 0] [--eps 1e-6] [--eps-self 1e-5] [--out JSON]
+        [--records 100] [--seed 0] [--eps 1e-6] [--eps-self 1e-5] [--horizon 10] [--out JSON]
 """
 from __future__ import annotations
 
@@ -58,7 +58,8 @@ class WindowProfile(Observer):
 
 
 def profile(fed: float, diameter: float, mu_self: float, records: int = 100, seed: int = 0,
-            eps: float = CREEP_LENGTH, eps_self: float = SELF_CREEP_LENGTH, out: Path | None = None) -> dict:
+            eps: float = CREEP_LENGTH, eps_self: float = SELF_CREEP_LENGTH, out: Path | None = None,
+            horizon: float | None = None) -> dict:
     model = coil_model(fed=fed, beads_per_Lg=6, diameter_over_Lg=diameter, contact="segments",
                        mu_self=mu_self, k_ex_ratio=STUDY["k_ex_ratio"], seed=seed)
     L_g = float(model.L_g[0])
@@ -66,13 +67,14 @@ def profile(fed: float, diameter: float, mu_self: float, records: int = 100, see
     coil, windows = CoilingObserver(), WindowProfile(out)
     sim = Simulation(model, make_feed(model, 3.0 * L_g, model.L, samples=records),
                      integrator="incremental", dt=dt, observers=[coil, windows],
-                     integrator_options={"dt": dt, "eps": eps, "eps_self": eps_self})
+                     integrator_options={"dt": dt, "eps": eps, "eps_self": eps_self, "horizon": horizon})
     t0 = time.perf_counter()
     sim.run()
     laid = coil.coil(0)
     stats = {k: v[0] for k, v in sim.integrator.stats().items() if isinstance(v, list) and len(v) == 1}
     summary = {"fed_over_Lg": fed, "diameter_over_Lg": diameter, "mu_self": mu_self, "N": model.N,
-               "records": records, "seed": seed, "eps": eps, "eps_self": eps_self, "loops_over_Lg": [lp["radius"] / L_g for lp in coil.loops[0]],
+               "records": records, "seed": seed, "eps": eps, "eps_self": eps_self, "horizon": horizon,
+               "loops_over_Lg": [lp["radius"] / L_g for lp in coil.loops[0]],
                "wall_s": time.perf_counter() - t0, "compile_s": sim.compile_s,
                "stepping_s": sum(w["wall_s"] for w in windows.windows), **stats,
                "R_C_over_Lg": laid["R_C"] / L_g, "pattern": laid["pattern"]}
@@ -89,10 +91,12 @@ def main():
     p.add_argument("--eps", type=float, default=CREEP_LENGTH, help="the solver's creep length on the substrate [b0]")
     p.add_argument("--eps-self", type=float, default=SELF_CREEP_LENGTH,
                    help="its creep length between string and string [b0]")
+    p.add_argument("--horizon", type=float, default=None,
+                   help="the coil behind the touchdown kept in the solver [L_g] (default: all)")
     p.add_argument("--out", type=Path, default=OUT, help="the JSON written")
     args = p.parse_args()
     result = profile(args.fed, args.diameter, args.mu_self, args.records, args.seed, args.eps,
-                     args.eps_self, args.out)
+                     args.eps_self, args.out, args.horizon)
     args.out.write_text(json.dumps(result, indent=1, default=float))
     s = result["summary"]
     print(f"{s['fed_over_Lg']:g} L_g, d = {s['diameter_over_Lg']:g} L_g, mu_self = {s['mu_self']:g}: "

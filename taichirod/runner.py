@@ -56,7 +56,7 @@ def build_simulation(scene, observers=()) -> Simulation:
     memory.check(model, it.name)                  # before any field is allocated
     options = {"implicit": {"tol": it.tol, "dt_init": it.dt_init, "event_tol": it.event_tol},
                "incremental": {"dt": it.dt, "drag": it.drag, "eps": it.eps, "eps_self": it.eps_self,
-                               "passes": it.passes, "settle": it.settle}}.get(it.name)
+                               "passes": it.passes, "settle": it.settle, "horizon": it.horizon}}.get(it.name)
     return Simulation(model, build_protocol(scene, model), integrator=it.name, dt=it.dt,
                       observers=observers, chunk=it.chunk, frame_every=scene.output.every,
                       integrator_options=options)

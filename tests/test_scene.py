@@ -115,9 +115,10 @@ def test_full_scene_round_trips(tmp_path):
     assert Scene.model_validate(data) == scene
     assert Scene.model_validate(json.loads(json.dumps(data))) == scene
     # the text sets every key of the schema away from its default but the two that exclude mu_k
+    # and the horizon, which needs settle = true
     default = Scene()
     same = [k for k in keys(Scene) if value(scene, k) == value(default, k)]
-    assert same == ["substrate.mu_k_ratio", "sweep.mu"]
+    assert same == ["substrate.mu_k_ratio", "integrator.horizon", "sweep.mu"]
     assert scene.render.camera.parallel_scale == 8.0 and scene.output.fields == ["friction", "curvature"]
 
 
@@ -177,6 +178,9 @@ def test_mu_k_and_noise_reach_the_model():
     (["substrate.mu_k=0.2", "substrate.mu_k_ratio=0.5"], "scene.toml: substrate.mu_k: give mu_k or mu_k_ratio, not both"),
     (["protocol.kind=feed", "protocol.height=4"], "scene.toml: protocol.fed_length: the feed protocol needs it [2 b0]"),
     (["protocol.eps_start=0.5"], "scene.toml: protocol.eps_start: must be <= eps_max = 0.2, got 0.5"),
+    (["integrator.horizon=-2"], "scene.toml: integrator.horizon: must be > 0, got -2"),
+    (["integrator.horizon=10", "integrator.settle=false"],
+     "scene.toml: integrator.horizon: buries the settled coil, so it needs integrator.settle = true"),
     (["output.fields=['speed']"], "scene.toml: output.fields: must be 'velocity', 'force', 'contact', 'friction' or 'curvature', got 'speed'"),
     (["rod.N"], "scene.toml: --set 'rod.N': expected key=value"),
     (["substrate.mu.x=3"], "scene.toml: --set substrate.mu.x: mu is not a table"),
@@ -211,7 +215,7 @@ def test_readme_documents_every_key():
     ("integrator.dt", "inf"), ("sweep.mu", "[nan]"), ("rod.length", "inf"), ("rod.k_b", "inf"),
     ("protocol.wait_factor", "inf"), ("protocol.settle", "inf"), ("output.every", "inf"),
     ("gravity.L_over_Lg", "-inf"), ("render.camera.position", "[nan, 0, 0]"), ("integrator.drag", "inf"),
-    ("integrator.eps_self", "nan"),
+    ("integrator.eps_self", "nan"), ("integrator.horizon", "inf"),
 ])
 def test_inf_and_nan_are_refused_naming_the_key(key, value):
     # once: dt = inf ran 0 steps and exited 0, mu = nan ran and reported P, rod.length = inf

@@ -6,21 +6,24 @@ import pytest
 
 from taichirod.integrators import SELF_CREEP_LENGTH
 from taichirod.integrators.settle import AUDIT
-from taichirod.observers.coiling import CoilingObserver
+from taichirod.observers.base import Observer
+from taichirod.observers.coiling import CoilingObserver, laid_end
 from taichirod.protocols import make_feed
 from taichirod.simulation import Simulation
 from taichirod.studies.coiling import STEP_OVER_LG, STUDY, coil_model
 
 
-def feed(settle, fed=14.0, H=2.0, beads_per_Lg=4, eps_self=SELF_CREEP_LENGTH, records=10, **options):
+def feed(settle, fed=14.0, H=2.0, beads_per_Lg=4, eps_self=SELF_CREEP_LENGTH, records=10, horizon=None,
+         observers=(), **options):
     """A feed of fed L_g from H L_g (u = 1, Q = 10): the final positions, the integrator, the
     coiling observer and the model."""
     model = coil_model(fed=fed, beads_per_Lg=beads_per_Lg, Q=10.0, **options)
     L_g = float(model.L_g[0])
     coil = CoilingObserver()
     sim = Simulation(model, make_feed(model, H * L_g, model.L, samples=records), integrator="incremental",
-                     observers=[coil], integrator_options={"dt": STEP_OVER_LG * L_g, "settle": settle,
-                                                           "eps_self": eps_self})
+                     observers=[coil, *observers],
+                     integrator_options={"dt": STEP_OVER_LG * L_g, "settle": settle,
+                                         "eps_self": eps_self, "horizon": horizon})
     x = sim.run().x[0]
     return x, sim.integrator, coil, model
 
@@ -69,3 +72,39 @@ def test_settling_and_the_self_creep_length_hold_with_friction_between_strings()
     assert pairs > 0 and stats["slept"][0] > 0
     assert np.abs(x - x_ref).max() < 2e-3 * L_g
     assert np.abs(x_ref - x_fine).max() < 2e-3 * L_g
+
+
+class Burial(Observer):
+    """At each record: the positions, the buried beads and the touchdown (observers/coiling.py)."""
+
+    def begin(self, sim):
+        self.sim, self.x, self.buried, self.touchdown, self.n_free = sim, [], [], [], []
+
+    def sample(self, snap):
+        n_free = int(snap.n_free[0])
+        self.x.append(snap.x[0].copy())
+        self.buried.append(int(self.sim.integrator.settling.buried.to_numpy()[0]))
+        self.touchdown.append(laid_end(snap.x[0], snap.contact[0], self.sim.model, n_free))
+        self.n_free.append(n_free)
+
+
+def test_the_horizon_buries_the_coil_behind_it_and_holds_it():
+    # integrator.horizon = h (settle.py): the beads laid more than h before the touchdown rest for
+    # good. The study's thin string (capsules of d = L_g / 20, 6 beads per L_g, mu_self = 1) fed
+    # 14 L_g from H = 3 L_g with h = 3 L_g (18 beads), 28 records. Reference: the touchdown of the
+    # coiling observer (the newest bead on the substrate or within 1.05 d of the string laid
+    # before). Beads are buried, never unburied; none lies within h - 3 beads of the touchdown
+    # (it falls back by up to 3 beads as the newest bond lifts off again: measured at 20 L_g fed;
+    # burial keeps what it took); the 18 beads hanging from H to the floor never; once buried, a
+    # bead stays where it was, bit for bit, to the end. (What h does to R_C: the README, Speed.)
+    string = dict(fed=14.0, H=3.0, beads_per_Lg=6, diameter_over_Lg=0.05, contact="segments",
+                  mu_self=1.0, k_ex_ratio=STUDY["k_ex_ratio"], records=28)
+    burial = Burial()
+    x, settled, _, _ = feed(True, horizon=3.0, observers=[burial], **string)
+    buried, touchdown = np.array(burial.buried), np.array(burial.touchdown)
+    assert buried[-1] > 10 and np.all(np.diff(buried) >= 0)
+    assert np.all(buried <= np.maximum(touchdown - 18 + 3, 0))
+    assert np.all(buried <= np.maximum(np.array(burial.n_free) - 18, 0))
+    assert settled.stats()["buried"] == [buried[-1]]
+    for k, n in enumerate(buried):
+        assert np.array_equal(burial.x[k][:n], x[:n]), k

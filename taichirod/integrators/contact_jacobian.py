@@ -128,6 +128,17 @@ class ContactJacobian:
         return hit, g, delta, s, t
 
     @ti.func
+    def newest(self, r) -> ti.i32:
+        """The newest bead of a listed pair in contact with a moving bead (-1: none)."""
+        newest = -1
+        for k in range(self.nl.n_pairs[r]):
+            hit, _g, _d, _s, _t = self.touching(r, k)
+            if hit:
+                for q in range(self.members):
+                    newest = ti.max(newest, self.bead(self.nl.pair_i[r, k], self.nl.pair_j[r, k], q))
+        return newest
+
+    @ti.func
     def _pair_hash(self, i, j) -> ti.i64:
         """A term of the checksum of a set of pairs (a sum over them: order-free)."""
         h = ti.cast(1 + i * self.model.N + j, ti.i64)

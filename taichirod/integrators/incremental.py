@@ -59,12 +59,14 @@ class IncrementalMinimisation(BackwardEuler):
     restarts = False        # its increments are not error-controlled: nothing to restart
 
     def __init__(self, model, state, dt: float | None = None, drag: float = 1.0, eps: float = CREEP_LENGTH,
-                 eps_self: float = SELF_CREEP_LENGTH, passes: int = 1, settle: bool = True):
+                 eps_self: float = SELF_CREEP_LENGTH, passes: int = 1, settle: bool = True,
+                 horizon: float | None = None):
         """dt: the step [2 b0 / u] (default u dt = INCREMENT b0); drag: the factor on gamma
         (0: quasi-static); eps: the creep length on the substrate, eps_self between string and
         string, fractions of b0; passes: minimisations per step while the friction coefficients
         change (1: they follow SM Eq. 9 one step late); settle: beads at rest leave the Newton
-        system (settle.py)."""
+        system (settle.py); horizon: the coil laid more than this [L_g] before the touchdown
+        rests for good (settle.py; None: none does)."""
         if model.terms.v_th:
             raise ValueError("substrate.v_th: the incremental integrator has no velocity threshold "
                              "(its friction is rate-independent); use implicit or ab2")
@@ -73,6 +75,10 @@ class IncrementalMinimisation(BackwardEuler):
         for key, value in (("eps", eps), ("eps_self", eps_self)):
             if not (value > 0.0 and math.isfinite(value)):
                 raise ValueError(f"integrator.{key}: must be a finite number > 0, got {value}")
+        if horizon is not None and not (horizon > 0.0 and math.isfinite(horizon)):
+            raise ValueError(f"integrator.horizon: must be a finite number > 0 [L_g], got {horizon}")
+        if horizon is not None and not settle:
+            raise ValueError("integrator.horizon: buries the settled coil, so it needs integrator.settle = true")
         if not (isinstance(passes, int) and passes >= 1):
             raise ValueError(f"integrator.passes: must be an integer >= 1, got {passes}")
         super().__init__(model, state)
@@ -97,7 +103,7 @@ class IncrementalMinimisation(BackwardEuler):
         self.stale.fill(1)
         self.h.fill(self.increment)
         self.settle = settle
-        self.settling = Settling(model, state, self._slipped)
+        self.settling = Settling(model, state, self._slipped, self._touchdown, horizon)
         self.creep = CREEP * self.eps                          # settle.py's slip per step,
         self.creep_self = CREEP * self.eps_self                # and between strings
         self.max_move = MAX_MOVE * 2.0 * model.sigma if model.terms.self_contact else math.inf
@@ -111,7 +117,8 @@ class IncrementalMinimisation(BackwardEuler):
     def stats(self) -> dict:
         """BackwardEuler.stats() and, per rod, the settled coil (``audits``: steps solved for the
         whole string, ``woken``: resting beads they woke, ``slept``: bead-steps asleep,
-        ``resting``: the beads 0 .. n_rest - 1 at rest now) and
+        ``resting``: the beads 0 .. n_rest - 1 at rest now, ``buried``: those of them beyond the
+        horizon) and
         ``friction_pairs_dropped`` (pairs beyond the capacity of the friction between string
         and string)."""
         out = super().stats()
@@ -119,6 +126,7 @@ class IncrementalMinimisation(BackwardEuler):
         out["woken"] = self.settling.woken.to_numpy().tolist()
         out["slept"] = self.settling.slept.to_numpy().tolist()
         out["resting"] = self.state.n_rest.to_numpy().tolist()
+        out["buried"] = self.settling.buried.to_numpy().tolist()
         out["friction_pairs_dropped"] = (self.pairs.dropped.to_numpy().tolist()
                                          if self.has_pair_friction else [0] * self.model.R)
         return out
@@ -426,6 +434,18 @@ class IncrementalMinimisation(BackwardEuler):
         if ti.static(self.has_pair_friction):
             slipped |= self.pairs.slipped[r, i]
         return slipped
+
+    @ti.func
+    def _touchdown(self, r) -> ti.i32:
+        """The newest free bead on the substrate (below y_c) or touching the string (-1: none)."""
+        newest = -1
+        if ti.static(self.model.terms.substrate):
+            for i in range(self.state.first(r), self.state.n_free[r]):
+                if self.state.x[r, i][1] < self.model.y_c:
+                    newest = ti.max(newest, i)
+        if ti.static(self.has_contact):
+            newest = ti.max(newest, self.contact.newest(r))
+        return newest
 
     @ti.func
     def _friction(self, r, i):

@@ -18,7 +18,16 @@ SETTLE_MOVE, or slips, wakes: a loop that a new one pushes off the pile slides a
 Between audits a resting bead is held: what it would have done is a creep below CREEP eps a
 step, or a slide that starts up to AUDIT steps late. Checked against the whole string solved at
 every step (tests/test_settle.py).
+
+With a horizon h (``integrator.horizon``, in L_g), the coil laid more than h before the
+touchdown (the newest bead that rests on the substrate or on the string) is buried: the beads
+0 .. buried - 1 rest for good, audits included, as a rigid pile under the moving part. The pile of
+a long feed is not at rest in the smoothed friction, which creeps at the threshold
+(benchmarks/results/coil_solver_levers.md section 8): buried, that creep is left out, and a step
+costs the hanging string and the last h of the coil however long the feed (section 15: R_C
+against h).
 """
+import numpy as np
 import taichi as ti
 
 SETTLE_STEPS = 50
@@ -44,10 +53,12 @@ MOVING = 4
 
 @ti.data_oriented
 class Settling:
-    def __init__(self, model, state, slipped):
+    def __init__(self, model, state, slipped, touchdown, horizon: float | None = None):
         """slipped: the solver's ti.func (r, bead) -> 1 if the bead moved on the substrate by
         more than CREEP eps, or slipped against another string by more than CREEP eps_self, in
-        the step just taken."""
+        the step just taken; touchdown: its ti.func (r) -> the newest free bead resting on the
+        substrate or on the string (-1: none); horizon: the coil's length behind the touchdown
+        that stays in the solver, in L_g (None: all of it)."""
         R, N, D = model.R, model.N, model.dim
         self.model, self.state, self.slipped = model, state, slipped
         self.anchor = ti.field(ti.types.vector(D, ti.f64), shape=(R, N))  # where it was still from
@@ -57,7 +68,12 @@ class Settling:
         self.audits = ti.field(ti.i64, shape=R)             # audit steps taken
         self.woken = ti.field(ti.i64, shape=R)              # beads woken by an audit
         self.slept = ti.field(ti.i64, shape=R)              # bead-steps asleep (n_rest included)
+        self.buried = ti.field(ti.i32, shape=R)             # beads 0 .. buried - 1 rest for good
+        self.depth = ti.field(ti.i32, shape=R)              # the horizon in beads
         self.resting.fill(-1)
+        self.touchdown, self.has_horizon = touchdown, horizon is not None
+        if horizon is not None:
+            self.depth.from_numpy(np.ceil(horizon * np.asarray(model.L_g) / model.b0).astype(np.int32))
 
     @ti.func
     def asleep(self, r, i) -> ti.i32:
@@ -69,7 +85,7 @@ class Settling:
         """At a step's start: every AUDIT steps the step is solved for the whole string."""
         if self.since_audit[r] >= AUDIT:
             self.resting[r] = self.state.n_rest[r]
-            self.state.n_rest[r] = 0
+            self.state.n_rest[r] = self.buried[r]
 
     @ti.func
     def after(self, r, xn: ti.template()):
@@ -78,6 +94,8 @@ class Settling:
         x, v, n_rest = ti.static(self.state.x, self.state.v, self.state.n_rest)
         b0 = ti.static(self.model.b0)
         nf = self.state.n_free[r]
+        if ti.static(self.has_horizon):
+            self.buried[r] = ti.max(self.buried[r], ti.min(nf - MOVING, self.touchdown(r) - self.depth[r]))
         self.slept[r] += n_rest[r]
         for i in range(n_rest[r], nf):
             self.slept[r] += self.asleep(r, i)
@@ -91,7 +109,7 @@ class Settling:
             self.audits[r] += 1                             # that moved more than SETTLE_MOVE
             self.since_audit[r] = 0
             n_rest[r] = self.resting[r]
-            for i in range(nf):
+            for i in range(self.buried[r], nf):
                 if (x[r, i] - xn[r, i]).norm() > SETTLE_MOVE * b0 or self.slipped(r, i):
                     if self.still[r, i] >= SETTLE_STEPS:
                         self.woken[r] += 1
@@ -102,6 +120,9 @@ class Settling:
                     v[r, i] = ti.Vector.zero(ti.f64, self.model.dim)   # audit's catch-up
             self.resting[r] = -1
         n = n_rest[r]
+        while n < self.buried[r]:
+            v[r, n] = ti.Vector.zero(ti.f64, self.model.dim)
+            n += 1
         while n < nf - MOVING and self.still[r, n] >= SETTLE_STEPS:
             v[r, n] = ti.Vector.zero(ti.f64, self.model.dim)
             n += 1

@@ -162,6 +162,15 @@ class Integrator(Strict):
     settle: bool = Field(True, description="incremental: the coil laid long ago rests out of "
                          "the Newton system, woken when a step solved for the whole string moves "
                          "it (integrators/settle.py)")
+    horizon: Optional[float] = Field(None, gt=0, description="incremental: the coil laid more "
+                                     "than this before the touchdown rests for good, a rigid pile "
+                                     "under the moving part (needs settle) [L_g]; default: none does")
+
+    @model_validator(mode="after")
+    def _horizon(self):
+        if self.horizon is not None and not self.settle:
+            raise ValueError("integrator.horizon: buries the settled coil, so it needs integrator.settle = true")
+        return self
 
 
 class Sweep(Strict):

@@ -118,19 +118,20 @@ class Feeds:
     """Feeds of one string, coil_model(fed, **model_options), from one height after another. dt:
     the time step of ab2 / the quantum of implicit (default theirs); step: u dt / b0 of the
     incremental solver (default u dt = STEP_OVER_LG L_g); settle: its beads at rest leave the
-    Newton system (integrators/settle.py). reuse: one Simulation restarted for each feed
+    Newton system (integrators/settle.py), and with a horizon [L_g] the coil laid more than that
+    before the touchdown rests for good (None: none does). reuse: one Simulation restarted for each feed
     (Simulation.restart), so that its kernels compile once (else one feed only)."""
 
     def __init__(self, fed: float = 20.0, samples: int = 100, integrator: str = "incremental",
                  dt: float | None = None, step: float | None = None, settle: bool = True,
-                 reuse: bool = False, **model_options):
+                 reuse: bool = False, horizon: float | None = None, **model_options):
         self.model = coil_model(fed=fed, **model_options)
         self.L_g = float(self.model.L_g[0])
         self.fed, self.samples, self.integrator, self.reuse = fed, samples, integrator, reuse
         self.dt, self.options = dt, None
         if integrator == "incremental":
             self.dt = (STEP_OVER_LG * self.L_g if step is None else step * self.model.b0) / self.model.u
-            self.options = {"dt": self.dt, "settle": settle}
+            self.options = {"dt": self.dt, "settle": settle, "horizon": horizon}
         self.sim = None
 
     def run(self, H_over_Lg: float, progress: bool = False, point_dir=None) -> dict:
@@ -153,9 +154,10 @@ class Feeds:
 
 def feed_run(H_over_Lg: float, fed: float = 20.0, samples: int = 100,
              integrator: str = "incremental", dt: float | None = None, step: float | None = None,
-             settle: bool = True, progress: bool = False, point_dir=None, **model_options) -> dict:
+             settle: bool = True, progress: bool = False, point_dir=None, horizon: float | None = None,
+             **model_options) -> dict:
     """One feed from H = H_over_Lg L_g to ``fed`` L_g (Feeds: the options)."""
-    return Feeds(fed, samples, integrator, dt, step, settle, **model_options).run(
+    return Feeds(fed, samples, integrator, dt, step, settle, horizon=horizon, **model_options).run(
         H_over_Lg, progress=progress, point_dir=point_dir)
 
 
@@ -203,7 +205,7 @@ def coiling_study(out_dir, heights=(1.0, 2.0, 3.0, 4.0, 6.0), L_over_Lg=(), fed:
                   push_N: int = 100, integrator: str = "incremental", dt: float | None = None,
                   step: float | None = None, settle: bool = True,
                   samples: int = 100, progress: bool = False, parallel: dict | None = None,
-                  **model_options) -> list[dict]:
+                  horizon: float | None = None, **model_options) -> list[dict]:
     """Sweep the feeding height H / L_g (one feed each, to ``fed`` L_g; model_options go to
     coil_model, by default STUDY's) and L / L_g (one batched push of the paper's 3D case with
     push_N beads), and write out_dir/coiling.csv (one row per run, COLUMNS: R_over_Lg the
@@ -213,7 +215,7 @@ def coiling_study(out_dir, heights=(1.0, 2.0, 3.0, 4.0, 6.0), L_over_Lg=(), fed:
     VTK series) or out_dir/pushes/. coiling.csv is rewritten as each feed ends; a rerun with the
     same parameters (out/study.json; the incremental solver's creep lengths among them) skips the
     finished feeds (one cut short runs again).
-    settle: the incremental solver's settling (integrators/settle.py). parallel: executor
+    settle, horizon: the incremental solver's settling (integrators/settle.py; Feeds). parallel: executor
     options (executor.run_tasks), the feeds its tasks, one core each; in this process (jobs 1)
     the feeds share one Simulation, restarted for each, so its kernels compile once. Returns
     the rows.
@@ -223,6 +225,7 @@ def coiling_study(out_dir, heights=(1.0, 2.0, 3.0, 4.0, 6.0), L_over_Lg=(), fed:
     out.mkdir(parents=True, exist_ok=True)
     done = _finished_feeds(out, {"fed": fed, "samples": samples, "integrator": integrator, "dt": dt,
                                  "step": step, **({} if settle else {"settle": False}),
+                                 **({} if horizon is None else {"horizon": horizon}),
                                  **({"creep_length": CREEP_LENGTH, "creep_length_self": SELF_CREEP_LENGTH}
                                     if integrator == "incremental" else {}),
                                  **model_options})
@@ -231,10 +234,10 @@ def coiling_study(out_dir, heights=(1.0, 2.0, 3.0, 4.0, 6.0), L_over_Lg=(), fed:
     many = parallel.get("jobs") != 1
     shared = not many and parallel.get("executor", "local") == "local" and len(todo) > 1
     if shared:                                      # in this process: one Simulation restarted
-        run = Feeds(fed, samples, integrator, dt, step, settle, reuse=True, **model_options).run
+        run = Feeds(fed, samples, integrator, dt, step, settle, reuse=True, horizon=horizon, **model_options).run
     else:                                           # a new one per feed (a worker's task)
         run = partial(feed_run, fed=fed, samples=samples, integrator=integrator, dt=dt, step=step,
-                      settle=settle, **model_options)
+                      settle=settle, horizon=horizon, **model_options)
 
     def finished(row):                                   # each feed is on disk once it ends
         done[row["H_over_Lg"]] = row
