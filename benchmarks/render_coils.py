@@ -1,9 +1,11 @@
 """The committed movies of the coiling study's coils (renders/coil_*.gif, .png), from the run
-folders of benchmarks/bench_coiling_study.py (RUNS/coiling_study) and bench_stacked_coil.py
-(RUNS/stacked_coil): the camera on the coil (from above and to the side, the clamp out of view),
-the tube at the string's contact radius, coloured by the friction mode (free, stick, slip).
+folders of benchmarks/bench_coiling_study.py (RUNS/coiling_study), bench_stacked_coil.py
+(RUNS/stacked_coil) and scenes/coil_long.toml (RUNS/coil_long: `python -m taichirod.cli run
+scenes/coil_long.toml --out RUNS/coil_long`): the camera on the coil (from above and to the side,
+the clamp out of view), the tube at the string's contact radius, coloured by the friction mode
+(free, stick, slip).
 
-    python benchmarks/render_coils.py [--runs runs] [coil_steady] [coil_stacked] [coil_stacked_mu1] [coil_stacked_90]
+    python benchmarks/render_coils.py [--runs runs] [coil_steady] [coil_stacked] [coil_stacked_mu1] [coil_stacked_90] [coil_long]
 """
 import argparse
 from pathlib import Path
@@ -16,16 +18,19 @@ from taichirod.studies.coiling import coil_model, feed_folder
 
 HERE = Path(__file__).parent
 WINDOW = (480, 320)
-MOVIES = {"coil_steady": ("coiling_study/laying", 3.0, 0.05, WINDOW),
-          "coil_stacked": ("stacked_coil/seed1", 3.0, 0.05, WINDOW),
-          "coil_stacked_mu1": ("stacked_coil/mu1_90", 3.0, 0.05, WINDOW),
-          "coil_stacked_90": ("coiling_study/thin_mu_self1", 3.0, 0.05, (384, 256))}
-"""movie -> (study folder under RUNS, H / L_g, d / L_g, window): the laying alone, the stacked coil of a
-thin string with friction between string and string (mu_self = 1, the feeder's noise of seed 1),
-the same string's stack on a substrate of mu = 1 = mu_self (to 60 L_g, where it was stopped), and
-the thin string with mu_self = 1 fed to 90 L_g (bench_coiling_study.py --long, seed 0), steady
-and stacked from 68 L_g (a smaller window: its 11 loops made a gif over 2 MB at 480 x 320, the
-limit of tests/test_render.py)."""
+L_G = float(coil_model(fed=1.0).L_g[0])                # the studies' L_g [2 b0]
+MOVIES = {"coil_steady": ("coiling_study/laying", 3.0, 0.05, L_G, WINDOW),
+          "coil_stacked": ("stacked_coil/seed1", 3.0, 0.05, L_G, WINDOW),
+          "coil_stacked_mu1": ("stacked_coil/mu1_90", 3.0, 0.05, L_G, WINDOW),
+          "coil_stacked_90": ("coiling_study/thin_mu_self1", 3.0, 0.05, L_G, (384, 256)),
+          "coil_long": ("coil_long", None, 0.05, 3.0, (336, 224))}
+"""movie -> (study folder under RUNS, H / L_g (None: the folder is a scene's run), d / L_g, L_g, window):
+the laying alone, the stacked coil of a thin string with friction between string and string
+(mu_self = 1, the feeder's noise of seed 1), the same string's stack on a substrate of mu = 1 =
+mu_self (to 60 L_g, where it was stopped), the thin string with mu_self = 1 fed to 90 L_g
+(bench_coiling_study.py --long, seed 0), steady and stacked from 68 L_g, and scenes/coil_long.toml,
+the same string fed to 100 L_g with a horizon of 15 L_g (L_g = 3 there, 400 frames; smaller windows: 11 loops
+made a gif over 2 MB at 480 x 320, the limit of tests/test_render.py)."""
 
 
 def coil_camera(pvd: Path, L_g: float) -> dict:
@@ -47,10 +52,10 @@ def main():
     args = p.parse_args()
     if set(args.movies) - set(MOVIES):
         p.error(f"unknown movie: {', '.join(sorted(set(args.movies) - set(MOVIES)))}")
-    L_g = float(coil_model(fed=1.0).L_g[0])
     for name in args.movies or MOVIES:
-        study, h, d, window = MOVIES[name]
-        pvd = feed_folder(Path(args.runs) / study, h) / "series.pvd"
+        study, h, d, L_g, window = MOVIES[name]
+        run = Path(args.runs) / study
+        pvd = (run if h is None else feed_folder(run, h)) / "series.pvd"
         files = render_series(pvd, out_png=HERE.parent / "renders" / f"{name}.png",
                               movie=HERE.parent / "renders" / f"{name}.gif", field="friction",
                               tube_radius=0.5 * d * L_g, window_size=window, fps=20,

@@ -17,7 +17,8 @@ SCENES = sorted((ROOT / "scenes").glob("*.toml"))       # scenes/common/ holds i
 def shortened(path: Path) -> list[str]:
     """--set overrides that keep a scene's tables but make its run a few thousand steps long:
     a push by 0.004 from eps_start with short waits, a short settle, a feed of 0.05, at most
-    30 beads, and the AB2 time step just below its stability bound."""
+    30 beads (L / L_g cut with them: L_g keeps its beads), and the AB2 time step just below its
+    stability bound."""
     scene = load_scene(path)
     p = scene.protocol
     sets = [f"protocol.eps_max={p.eps_start + 0.004:.6g}", "protocol.d_eps=0.004",
@@ -29,6 +30,8 @@ def shortened(path: Path) -> list[str]:
                  f"protocol.wait={min(p.wait, 0.01):g}"]
     if scene.rod.N > 30:
         sets.append("rod.N=30")
+        if scene.gravity.L_over_Lg > 0:
+            sets.append(f"gravity.L_over_Lg={scene.gravity.L_over_Lg * 30 / scene.rod.N:.6g}")
     if scene.output.every is not None:
         sets.append("output.every=0.02")
     if scene.integrator.name == "ab2":
@@ -37,7 +40,7 @@ def shortened(path: Path) -> list[str]:
     return [a for s in sets for a in ("--set", s)]
 
 
-HEAVY = {"coil_3d", "coil_3d_feed", "coil_slender", "fold_2d", "phase_push", "partial_slip", "sag_2d"}
+HEAVY = {"coil_3d", "coil_3d_feed", "coil_slender", "coil_long", "fold_2d", "phase_push", "partial_slip", "sag_2d"}
 """In the slow tier: scenes of 100 beads, self-contact or a batch (20-60 s each), and two more
 AB2 pushes of the fast-push kind that pinned and slip_cs already run in the quick one."""
 
