@@ -3,9 +3,11 @@
 DIR/observables.csv  one row per recorded instant and rod (observers/observables.py)
 DIR/final.csv        bead positions of the last state, chain order: rod, bead, x, y[, z]
 DIR/summary.json     the scene, the model, the integrator; once the run ends also the final
-                     rows, the step count, the integrator's stats and the timings (written
-                     first when the run starts, so that a killed run still says how to render
-                     its frames)
+                     rows, the step count, the integrator's stats and the timings, and for a
+                     feed in 3D each rod's steady coil ("coil", observers/coiling.steady_loops)
+                     (written first when the run starts, so that a killed run still says how
+                     to render its frames)
+DIR/loops.csv        a feed in 3D: its loops as they are laid, rod and observers/coiling.LOOP_COLUMNS
 DIR/checkpoint.npz   the last checkpoint (run --checkpoint-every T, SIGINT, SIGTERM; checkpoint.py)
 DIR/series.pvd       the VTK series of frames DIR/frames/frame_000000.vtu (observers/vtk.py);
                      a batch writes DIR/series_rod000.pvd + DIR/frames/rod000/, ... per rod
@@ -104,8 +106,8 @@ def stamp(scene: dict) -> dict:
     return {"scene": digest, "versions": versions()}
 
 
-RUN_FILES = ("summary.json", "observables.csv", "final.csv", "series.pvd", "series_rod*.pvd", "frames",
-             checkpoint.NAME, "tasks")
+RUN_FILES = ("summary.json", "observables.csv", "final.csv", "loops.csv", "series.pvd", "series_rod*.pvd",
+             "frames", checkpoint.NAME, "tasks")
 """What a run writes into its folder (the module docstring): a folder holding any of it holds a run."""
 
 
@@ -125,6 +127,8 @@ def _observers(sim, scene, out: Path, extra_observers=(), rods: range | None = N
     extra = [(coiling.COLUMNS, coiling.coiling_rows)] if is_coiling(sim) else []
     first = rods.start if rods is not None else 0
     observers = [ObservablesCSV(out / "observables.csv", extra=extra, first_rod=first), *extra_observers]
+    if sim.protocol.coiling and sim.model.dim == 3:            # a feed in 3D: its loops
+        observers.append(coiling.LoopsCSV(out / "loops.csv", first_rod=first))
     if scene.output.vtk:
         observers.append(VTKObserver(out, scene.output.fields, rods=rods))
     return observers
@@ -192,7 +196,7 @@ def _execute(sim, out: Path, summary: dict, progress: bool, resume=None) -> dict
         snap = sim.run(progress=progress, checkpoints=target, resume=resume)
     except SimulationError as e:                  # the guard stopped it: say why, keep the state
         write_final(out / "final.csv", sim.state.x.to_numpy(), _first_rod(summary))
-        summary.update({"failure": e.record(), "steps": sim.state.steps, "t": sim.state.t})
+        summary.update({"failure": e.record(), "steps": sim.state.steps, "t": sim.state.t, **_coils(sim)})
         write_summary(out / "summary.json", summary)
         raise
     write_final(out / "final.csv", snap.x, _first_rod(summary))
@@ -205,6 +209,13 @@ def _execute(sim, out: Path, summary: dict, progress: bool, resume=None) -> dict
         "wall_s": sim.wall_s,
         "compile_s": sim.compile_s,
         "total_s": time.perf_counter() - t0,
+        **_coils(sim),
     })
     write_summary(out / "summary.json", summary)
     return summary
+
+
+def _coils(sim) -> dict:
+    """{"coil": each rod's steady coil} where the run keeps its loops (LoopsCSV), else {}."""
+    loops = [obs for obs in sim.observers if isinstance(obs, coiling.LoopsCSV)]
+    return {"coil": loops[0].coils()} if loops else {}

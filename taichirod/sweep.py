@@ -125,7 +125,8 @@ def interleave(parts: list[list[str]], counts: list[int]) -> list[str]:
 def merge(out: Path, scene, folders: list[Path], summaries: list[dict]) -> dict:
     """The slices' files, in out as one process would write them."""
     counts = [s["model"]["R"] for s in summaries]
-    for name, by_record in (("observables.csv", True), ("final.csv", False)):
+    loops = [("loops.csv", False)] if (folders[0] / "loops.csv").exists() else []   # a feed in 3D
+    for name, by_record in [("observables.csv", True), ("final.csv", False), *loops]:
         texts = []
         for f in folders:
             with open(f / name, newline="") as file:       # keep the CSV's own line ends
@@ -148,4 +149,5 @@ def merge(out: Path, scene, folders: list[Path], summaries: list[dict]) -> dict:
             "final": [row for s in summaries for row in s["final"]],
             "label": first["label"], "steps": max(s["steps"] for s in summaries), "t": first["t"],
             "integrator_stats": merged, "wall_s": sum(s["wall_s"] for s in summaries),
-            "compile_s": max(s["compile_s"] for s in summaries)}
+            "compile_s": max(s["compile_s"] for s in summaries),
+            **({"coil": [c for s in summaries for c in s["coil"]]} if "coil" in first else {})}

@@ -1,6 +1,6 @@
 """Checkpoints and resume: a run killed part way through (SIGKILL: nothing is flushed on the way
 out) and resumed with `taichirod run --resume DIR` writes the same bytes as a run that was never
-stopped: observables.csv, final.csv and the VTK series. Equality is exact (cmp), for AB2, the
+stopped: observables.csv, final.csv, the VTK series and a feed's loops.csv. Equality is exact (cmp), for AB2, the
 implicit integrator (SIGTERM inside a window: the checkpoint holds how far into it each rod
 got) and a feed on the incremental solver."""
 import json
@@ -29,6 +29,7 @@ def taichirod(*args):
 
 def files(out):
     names = ["observables.csv", "final.csv"] + sorted(str(p.relative_to(out)) for p in out.rglob("*.vtu"))
+    names += ["loops.csv"] if (out / "loops.csv").exists() else []          # a feed in 3D
     names += [p.name for p in out.glob("*.pvd")]
     return {name: (out / name).read_bytes() for name in names}
 

@@ -304,3 +304,43 @@ def test_the_touchdown_is_the_newest_bead_that_rests(contact, d):
     on_substrate = x[:, 1] < 0.125 + 1e-9
     assert coiling.laid_end(x, on_substrate, model, len(x) - 2) == end - 1
     assert not on_substrate[end - 1]
+
+
+def test_loops_csv_keeps_each_loop_as_laid_across_a_resume(tmp_path):
+    # LoopsCSV (a feed in 3D: DIR/loops.csv, the summary's "coil"): a stacked coil of radius R
+    # laid in two records (3.5 turns, then 5.5), each loop kept as it was when first complete;
+    # its steady coil R_C = R (steady_loops), over L_g = L / (L / L_g). Its checkpoint (JSON, as
+    # checkpoint.npz stores it) carries the loops: resumed on a string whose coil has since moved
+    # by 0.5 along x, it keeps them as laid, where an observer begun there records them moved.
+    model = paper_model(N=10, dim=3, L_over_Lg=(2.0,))
+    R, sigma = 3.0, model.sigma
+    sim = SimpleNamespace(model=model, fed_length=0.0)
+
+    def snap(turns, shift=0.0):
+        x, end = laid(turns, R, model.b0, rise=2 * sigma, line=20)
+        x[:end, 0] += shift
+        touching = np.arange(len(x)) < end
+        s = snapshot(x, touching)
+        return Snapshot(**{**s.__dict__, "n_free": np.array([len(x)])})
+
+    path = tmp_path / "loops.csv"
+    obs = coiling.LoopsCSV(path)
+    obs.begin(sim)
+    for fed, turns in ((1.0, 3.5), (2.0, 5.5)):
+        sim.fed_length = fed
+        obs.sample(snap(turns))
+    rows = list(csv.DictReader(open(path)))
+    assert [r["loop"] for r in rows] == ["1", "2", "3", "4", "5"] and set(rows[0]) == {"rod", *coiling.LOOP_COLUMNS}
+    assert [float(r["fed_length"]) for r in rows] == [1.0, 1.0, 1.0, 2.0, 2.0]
+    (c,) = obs.coils()
+    assert c["steady"] and c["R_C"] == pytest.approx(R, rel=2e-3)
+    assert c["R_C_over_Lg"] == pytest.approx(R / float(model.L_g[0]), rel=2e-3)
+    saved = json.loads(json.dumps(obs.checkpoint()))
+    resumed, fresh = coiling.LoopsCSV(path), coiling.LoopsCSV(tmp_path / "fresh.csv")
+    resumed.resume(sim, saved)
+    fresh.begin(sim)
+    for o in (resumed, fresh):
+        o.sample(snap(5.5, shift=0.5))
+    assert list(csv.DictReader(open(path))) == rows
+    moved = [float(r["centre_x"]) - float(a["centre_x"]) for r, a in zip(csv.DictReader(open(tmp_path / "fresh.csv")), rows)]
+    assert moved == pytest.approx([0.5] * 5, abs=1e-5)

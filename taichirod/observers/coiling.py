@@ -17,8 +17,13 @@ n_loops >= STEADY_LOOPS, with their spread (steady_coil).
 """
 from __future__ import annotations
 
+import csv
+import io
+from pathlib import Path
+
 import numpy as np
 
+from ..files import replace_text
 from .base import Observer, Snapshot
 
 COLUMNS = ["contact_length", "n_loops", "coil_radius", "overlap_max"]
@@ -292,6 +297,16 @@ class CoilingObserver(Observer):
                         self.loops[r].append({"loop": n + 1, "fed_length": self.sim.fed_length,
                                               **loop_row(snap.x[r], a, b), "turning": turning})
 
+    def checkpoint(self) -> dict:
+        """The rows and the loops so far: a loop is kept as it was laid, which the string at a
+        resume no longer shows."""
+        return {"rows": self.rows, "loops": self.loops}
+
+    def resume(self, sim, saved: dict) -> None:
+        self.begin(sim)
+        self.rows = list(saved.get("rows", []))
+        self.loops = [list(loops) for loops in saved.get("loops", self.loops)]
+
     def steady(self, rod: int = 0) -> dict:
         return steady_coil(self.rows, rod)
 
@@ -299,3 +314,49 @@ class CoilingObserver(Observer):
         """The steady coil of rod's loops (steady_loops)."""
         m = self.sim.model
         return steady_loops(self.loops[rod], m.sigma, 2.0 * m.sigma)
+
+
+class LoopsCSV(CoilingObserver):
+    """A 3D run's loops as they are laid, in ``path`` (loops.csv: rod, LOOP_COLUMNS), rewritten
+    whenever a loop is added (a run that dies keeps the loops it laid), and their steady coil
+    (``coils()``, steady_loops) for its summary; first_rod: the number of rod 0 in the column rod."""
+
+    def __init__(self, path: Path, first_rod: int = 0):
+        super().__init__()
+        self.path, self.first_rod = Path(path), first_rod
+
+    def begin(self, sim) -> None:
+        super().begin(sim)
+        self._write()
+
+    def resume(self, sim, saved: dict) -> None:
+        super().resume(sim, saved)
+        self._write()
+
+    def sample(self, snap: Snapshot) -> None:
+        laid = sum(map(len, self.loops))
+        super().sample(snap)
+        if sum(map(len, self.loops)) != laid:
+            self._write()
+
+    def _write(self) -> None:
+        buf = io.StringIO()
+        w = csv.DictWriter(buf, fieldnames=["rod", *LOOP_COLUMNS])
+        w.writeheader()
+        for r, loops in enumerate(self.loops):
+            for lp in loops:
+                w.writerow({"rod": r + self.first_rod,
+                            **{k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in lp.items()}})
+        replace_text(self.path, buf.getvalue())
+
+    def coils(self) -> list[dict]:
+        """Each rod's steady coil (steady_loops: R_C, its spread and error, the fed length at
+        which it became steady, the layers, the pattern; lengths in 2 b0), with R_C and its
+        error over L_g."""
+        out = []
+        for r in range(len(self.loops)):
+            coil, L_g = self.coil(r), float(self.sim.model.L_g[r])
+            L_g = L_g if np.isfinite(L_g) else float("nan")        # no gravity: no L_g
+            out.append({"rod": r + self.first_rod, **coil, "R_C_over_Lg": coil["R_C"] / L_g,
+                        "R_C_err_over_Lg": coil["R_C_err"] / L_g})
+        return out
