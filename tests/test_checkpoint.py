@@ -17,7 +17,7 @@ CASES = {
     "implicit": ("scenes/pinned.toml", ["--set", "rod.N=400", "--set", "integrator.tol=1e-8",
                                         "--set", "protocol.eps_max=0.05", "--checkpoint-every", "0.5"],
                  signal.SIGTERM),
-    "feed": ("scenes/coil_3d_feed.toml", ["--set", "protocol.fed_length=40", "--checkpoint-every", "5"],
+    "feed": ("scenes/coil_3d_feed.toml", ["--set", "protocol.fed_length=60", "--checkpoint-every", "5"],
              signal.SIGKILL),
 }
 
@@ -57,6 +57,9 @@ def test_a_killed_run_resumes_bit_for_bit(tmp_path, case):
     summary = json.loads((killed / "summary.json").read_text())
     assert len(summary["resumed_at"]) == 1 and 0 < summary["resumed_at"][0] < summary["t"]
     assert summary["steps"] == json.loads((whole / "summary.json").read_text())["steps"]
+    if case == "feed":                          # a feed in 3D: its loops and their steady coil
+        assert len((whole / "loops.csv").read_text().splitlines()) > 1
+        assert summary["coil"] == json.loads((whole / "summary.json").read_text())["coil"]
 
 
 @pytest.mark.slow
