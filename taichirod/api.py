@@ -81,6 +81,15 @@ class Result:
         xyz = np.column_stack([t[c] for c in ("x", "y", "z") if c in t])
         return xyz.reshape(len(set(t["rod"].tolist())), -1, xyz.shape[1])
 
+    @cached_property
+    def loops(self) -> Table:
+        """loops.csv of a feed in 3D: rod, loop, fed_length, ..., radius, ... (README "Output");
+        each rod's steady coil of them is ``summary["coil"]``."""
+        path = self.out / "loops.csv"
+        if not path.exists():
+            raise ValueError(f"out: {self.out} has no loops.csv (a feed in 3D writes it)")
+        return Table(path)
+
     def render(self, **options) -> list[Path]:
         """Draw the run's VTK series (render()); returns the files written."""
         return render(self.out, **options)

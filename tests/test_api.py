@@ -52,6 +52,20 @@ def test_a_result_is_the_files_of_its_run(tmp_path):
     np.testing.assert_array_equal(r.final.reshape(-1, 2), final[:, 2:])
     again = taichirod.load(tmp_path / "sweep")
     assert again.summary == r.summary and again.summary["label"] == "eps_y 0.050"
+    with pytest.raises(ValueError, match="has no loops.csv"):         # a push, not a feed
+        r.loops
+
+
+@pytest.mark.slow
+def test_a_feeds_result_has_its_loops_and_their_steady_coil(tmp_path):
+    # coil_3d_feed (20 L_g from H = 3 L_g: 1.62 loops, README): loops.csv as a Table, one row a
+    # loop as laid, and summary["coil"] its steady coil (one loop: no steady coil yet, a line)
+    from taichirod.observers.coiling import LOOP_COLUMNS
+    r = taichirod.run("scenes/coil_3d_feed.toml", set={"output.vtk": False}, out=tmp_path / "feed")
+    loops = r.loops
+    assert loops.columns == ["rod", *LOOP_COLUMNS] and len(loops) == 1 and loops["radius"][0] > 0
+    (coil,) = r.summary["coil"]
+    assert coil["rod"] == 0 and not coil["steady"] and coil["pattern"] == "flat line"
 
 
 @pytest.mark.slow
