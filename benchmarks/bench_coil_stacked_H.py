@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bench_coiling_study import L_G, RESULT, SAMPLES, THIN, friction, loops, run_sets
+from bench_coiling_study import L_G, RESULT, THIN, friction, loops, run_sets
 
 HERE = Path(__file__).parent
 HORIZON = 15.0
@@ -95,7 +95,7 @@ def main():
     OUT.write_text(json.dumps({"options": STRING, "horizon": HORIZON, "rows": rows,
                                "wall_s": {"call": wall, "jobs": args.jobs}}, indent=1, default=float))
     plot(rows, out, PLOT)
-    print(f"H / L_g  fed / L_g  R_C / L_g +- err (pattern, layers, wall)  with the horizon  deviation")
+    print("H / L_g  fed / L_g  R_C / L_g +- err (pattern, layers, wall)  with the horizon  deviation")
     for r in rows:
         f, c = r["full"], r["horizon"]
         print(f"{r['H_over_Lg']:7g}  {r['fed_over_Lg']:9g}  {f['R_C_over_Lg']:.4f} +- {f['R_C_err_over_Lg']:.4f} "

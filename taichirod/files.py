@@ -1,4 +1,6 @@
 """Files that a reader, or a killed run, sees whole: the old version or the new, never half."""
+import csv
+import io
 import json
 import os
 from pathlib import Path
@@ -9,6 +11,16 @@ def replace_text(path: Path, text: str) -> None:
     tmp = path.with_name(path.name + ".tmp")
     tmp.write_text(text, newline="")
     os.replace(tmp, path)
+
+
+def write_csv(path: Path, rows: list[dict], columns: list[str]) -> None:
+    """rows as a CSV table of ``columns`` at path (replace_text), floats to 6 significant digits."""
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=columns)
+    w.writeheader()
+    for row in rows:
+        w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()})
+    replace_text(path, buf.getvalue())
 
 
 def read_summary(path: Path, flag: str) -> dict:

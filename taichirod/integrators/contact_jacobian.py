@@ -128,14 +128,19 @@ class ContactJacobian:
         return hit, g, delta, s, t
 
     @ti.func
-    def newest(self, r) -> ti.i32:
-        """The newest bead of a listed pair in contact with a moving bead (-1: none)."""
-        newest = -1
+    def newest(self, r, since) -> ti.i32:
+        """The newest bead of a listed pair in contact with a moving bead, or bead ``since`` if it
+        is newer (the geometry only of the pairs that reach beyond it)."""
+        newest = since
         for k in range(self.nl.n_pairs[r]):
-            hit, _g, _d, _s, _t = self.touching(r, k)
-            if hit:
-                for q in range(self.members):
-                    newest = ti.max(newest, self.bead(self.nl.pair_i[r, k], self.nl.pair_j[r, k], q))
+            i, j = self.nl.pair_i[r, k], self.nl.pair_j[r, k]
+            last = i
+            for q in range(self.members):
+                last = ti.max(last, self.bead(i, j, q))
+            if last > newest:
+                hit, _g, _d, _s, _t = self.touching(r, k)
+                if hit:
+                    newest = last
         return newest
 
     @ti.func

@@ -440,11 +440,13 @@ class IncrementalMinimisation(BackwardEuler):
         """The newest free bead on the substrate (below y_c) or touching the string (-1: none)."""
         newest = -1
         if ti.static(self.model.terms.substrate):
-            for i in range(self.state.first(r), self.state.n_free[r]):
+            i = self.state.n_free[r] - 1                   # from the feed point down the chain
+            while i >= self.state.first(r) and newest < 0:
                 if self.state.x[r, i][1] < self.model.y_c:
-                    newest = ti.max(newest, i)
+                    newest = i
+                i -= 1
         if ti.static(self.has_contact):
-            newest = ti.max(newest, self.contact.newest(r))
+            newest = self.contact.newest(r, newest)
         return newest
 
     @ti.func

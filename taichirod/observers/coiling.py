@@ -17,13 +17,11 @@ n_loops >= STEADY_LOOPS, with their spread (steady_coil).
 """
 from __future__ import annotations
 
-import csv
-import io
 from pathlib import Path
 
 import numpy as np
 
-from ..files import replace_text
+from ..files import write_csv
 from .base import Observer, Snapshot
 
 COLUMNS = ["contact_length", "n_loops", "coil_radius", "overlap_max"]
@@ -340,14 +338,8 @@ class LoopsCSV(CoilingObserver):
             self._write()
 
     def _write(self) -> None:
-        buf = io.StringIO()
-        w = csv.DictWriter(buf, fieldnames=["rod", *LOOP_COLUMNS])
-        w.writeheader()
-        for r, loops in enumerate(self.loops):
-            for lp in loops:
-                w.writerow({"rod": r + self.first_rod,
-                            **{k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in lp.items()}})
-        replace_text(self.path, buf.getvalue())
+        write_csv(self.path, [{"rod": r + self.first_rod, **lp} for r, loops in enumerate(self.loops) for lp in loops],
+                  ["rod", *LOOP_COLUMNS])
 
     def coils(self) -> list[dict]:
         """Each rod's steady coil (steady_loops: R_C, its spread and error, the fed length at

@@ -11,7 +11,6 @@ so its Model has L_over_Lg = fed.
 from __future__ import annotations
 
 import csv
-import io
 import json
 import shutil
 import sys
@@ -22,11 +21,10 @@ from pathlib import Path
 import numpy as np
 
 from ..executor import run_tasks
-from ..files import replace_text
+from ..files import replace_text, write_csv
 from ..integrators import CREEP_LENGTH, SELF_CREEP_LENGTH
 from ..model import B0_PAPER, Model, paper_model
-from ..observers.coiling import (COLUMNS as COILING_COLUMNS, LOOP_COLUMNS, CoilingObserver,
-                                 coiling_rows)
+from ..observers.coiling import COLUMNS as COILING_COLUMNS, CoilingObserver, LoopsCSV, coiling_rows
 from ..observers.observables import ObservablesCSV
 from ..observers.vtk import VTKObserver
 from ..protocols import make_feed, make_protocol
@@ -138,7 +136,7 @@ class Feeds:
         """The feed from H = H_over_Lg L_g to ``fed`` L_g: its steady coil (observers/coiling.py);
         point_dir: a run folder for its records (_point_observers)."""
         feed = make_feed(self.model, H_over_Lg * self.L_g, self.model.L, samples=self.samples)
-        coil = CoilingObserver()
+        coil = CoilingObserver() if point_dir is None else LoopsCSV(Path(point_dir) / "loops.csv")
         observers = [coil, *_point_observers(point_dir)]
         if self.sim is None:
             self.sim = Simulation(self.model, feed, integrator=self.integrator, dt=self.dt,
@@ -147,8 +145,6 @@ class Feeds:
             self.sim.restart(feed, observers)
         t0 = time.perf_counter()
         self.sim.run(progress=progress)
-        if point_dir is not None:
-            write_csv(Path(point_dir) / "loops.csv", coil.loops[0], LOOP_COLUMNS)   # the loops as laid
         return _row(coil, 0, "feed", H_over_Lg, self.fed, self.L_g, self.sim, time.perf_counter() - t0)
 
 
@@ -241,7 +237,7 @@ def coiling_study(out_dir, heights=(1.0, 2.0, 3.0, 4.0, 6.0), L_over_Lg=(), fed:
 
     def finished(row):                                   # each feed is on disk once it ends
         done[row["H_over_Lg"]] = row
-        write_csv(out / "coiling.csv", [done[h] for h in heights if h in done])
+        write_csv(out / "coiling.csv", [done[h] for h in heights if h in done], COLUMNS)
 
     tasks = [(f"H_{h:g}", (h,)) for h in todo]
     keys = dict(zip((k for k, _ in tasks), todo))
@@ -260,7 +256,7 @@ def coiling_study(out_dir, heights=(1.0, 2.0, 3.0, 4.0, 6.0), L_over_Lg=(), fed:
     if len(L_over_Lg):
         rows += push_run(L_over_Lg, N=push_N, integrator=integrator, dt=dt, progress=progress,
                          point_dir=out / "pushes")
-    write_csv(out / "coiling.csv", rows)
+    write_csv(out / "coiling.csv", rows, COLUMNS)
     plot(rows, out / "coiling.png")
     return rows
 
@@ -290,15 +286,6 @@ def _finished_feeds(out: Path, parameters: dict) -> dict:
         rows = [{k: (v if k in STRINGS else int(v) if k in INTEGERS else float(v))
                  for k, v in row.items()} for row in csv.DictReader(f)]
     return {row["H_over_Lg"]: row for row in rows if row["kind"] == "feed"}
-
-
-def write_csv(path: Path, rows: list[dict], columns=COLUMNS) -> None:
-    buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=columns)
-    w.writeheader()
-    for row in rows:
-        w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()})
-    replace_text(path, buf.getvalue())
 
 
 def plot(rows: list[dict], path: Path) -> None:
